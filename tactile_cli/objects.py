@@ -1,0 +1,211 @@
+"""The object library: outlines in the object's own frame and their true local curvature.
+
+Pure geometry (no physics engine): :mod:`tactile_cli.plant` builds the rigid bodies from
+these outlines, and evaluation reads the true radius of curvature at the true contacts.
+An object's own frame has its origin at the centroid; ``width`` is along its x axis, which
+the blind grasp places across the two fingers (along W's x axis), ``height`` along its y.
+"""
+
+from __future__ import annotations
+
+import json
+import math
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+
+BUILTIN = ("circle", "ellipse", "rounded-rectangle", "polygon")
+
+#: default sizes (width, height) in m and masses in kg of the built-in objects
+DEFAULTS = {
+    "circle": ((0.030, 0.030), 0.030),
+    "ellipse": ((0.030, 0.042), 0.030),
+    "rounded-rectangle": ((0.028, 0.040), 0.030),
+    "polygon": ((0.0, 0.0), 0.030),
+}
+DEFAULT_CORNER_RADIUS_M = 0.006
+
+
+class ObjectError(ValueError):
+    """An object specification is invalid; the message says what and where."""
+
+
+@dataclass(frozen=True)
+class ObjectSpec:
+    """One object: its kind, size (m), mass (kg) and, for a polygon, its vertices (m)."""
+
+    kind: str
+    width_m: float
+    height_m: float
+    mass_kg: float
+    corner_radius_m: float = 0.0
+    vertices_m: tuple[tuple[float, float], ...] = ()
+    source: str = ""
+
+    @property
+    def name(self) -> str:
+        if self.kind == "polygon" and self.source:
+            return Path(self.source).stem
+        return self.kind
+
+    def to_metadata(self) -> dict[str, str]:
+        return {
+            "object": self.name,
+            "object_kind": self.kind,
+            "object_width_mm": repr(self.width_m * 1e3),
+            "object_height_mm": repr(self.height_m * 1e3),
+            "object_mass_g": repr(self.mass_kg * 1e3),
+            "object_corner_radius_mm": repr(self.corner_radius_m * 1e3),
+            "object_vertices_mm": json.dumps([[x * 1e3, y * 1e3] for x, y in self.vertices_m]),
+            "object_source": self.source,
+        }
+
+    # --- geometry --------------------------------------------------------------------
+    def outline(self, n: int = 256) -> np.ndarray:
+        """Closed outline, counter-clockwise, (N, 2), m, in the object's frame."""
+        a, b = self.width_m / 2, self.height_m / 2
+        if self.kind in ("circle", "ellipse"):
+            t = np.linspace(0.0, 2 * math.pi, n, endpoint=False)
+            return np.stack([a * np.cos(t), b * np.sin(t)], axis=1)
+        if self.kind == "rounded-rectangle":
+            r = self.corner_radius_m
+            per = max(4, n // 4)
+            pts = []
+            for cx, cy, start in ((a - r, b - r, 0.0), (-a + r, b - r, 0.5 * math.pi),
+                                  (-a + r, -b + r, math.pi), (a - r, -b + r, 1.5 * math.pi)):
+                t = start + np.linspace(0.0, 0.5 * math.pi, per)
+                pts.append(np.stack([cx + r * np.cos(t), cy + r * np.sin(t)], axis=1))
+            return np.concatenate(pts)
+        return np.asarray(self.vertices_m, dtype=float)
+
+    def local_radius_m(self, point_o) -> float:
+        """True radius of curvature of the outline nearest ``point_o`` (inf on a flat part)."""
+        x, y = float(point_o[0]), float(point_o[1])
+        a, b = self.width_m / 2, self.height_m / 2
+        if self.kind == "circle":
+            return a
+        if self.kind == "ellipse":
+            t = math.atan2(y / b, x / a)
+            return (a * a * math.sin(t) ** 2 + b * b * math.cos(t) ** 2) ** 1.5 / (a * b)
+        if self.kind == "rounded-rectangle":
+            r = self.corner_radius_m
+            if abs(x) > a - r and abs(y) > b - r:
+                return r
+            return math.inf
+        verts = self.outline()
+        d = np.hypot(*(verts - [x, y]).T)
+        return 0.0 if d.min() < 0.5e-3 else math.inf
+
+
+def _polygon_area(v: np.ndarray) -> float:
+    x, y = v[:, 0], v[:, 1]
+    return 0.5 * float(np.sum(x * np.roll(y, -1) - np.roll(x, -1) * y))
+
+
+def _segments_intersect(p1, p2, p3, p4) -> bool:
+    def orient(a, b, c):
+        return (b[0] - a[0]) * (c[1] - a[1]) - (b[1] - a[1]) * (c[0] - a[0])
+
+    d1, d2 = orient(p3, p4, p1), orient(p3, p4, p2)
+    d3, d4 = orient(p1, p2, p3), orient(p1, p2, p4)
+    return (d1 * d2 < 0) and (d3 * d4 < 0)
+
+
+def validate_polygon(vertices_m: np.ndarray, source: str) -> np.ndarray:
+    """Check an outline and return it centred on its centroid, counter-clockwise."""
+    v = np.asarray(vertices_m, dtype=float)
+    if v.ndim != 2 or v.shape[1] != 2:
+        raise ObjectError(f"{source}: expected a list of [x, y] points")
+    if len(v) >= 2 and np.allclose(v[0], v[-1]):
+        v = v[:-1]
+    if len(v) < 3:
+        raise ObjectError(f"{source}: an outline needs at least 3 points, got {len(v)}")
+    if not np.all(np.isfinite(v)):
+        raise ObjectError(f"{source}: outline has non-finite coordinates")
+    n = len(v)
+    for i in range(n):
+        for j in range(i + 1, n):
+            if abs(i - j) in (1, n - 1):
+                continue
+            if _segments_intersect(v[i], v[(i + 1) % n], v[j], v[(j + 1) % n]):
+                raise ObjectError(f"{source}: outline is self-intersecting (edges {i} and {j} cross)")
+    area = _polygon_area(v)
+    if abs(area) < 1e-8:
+        raise ObjectError(f"{source}: outline has no area")
+    if area < 0:
+        v = v[::-1]
+    edges = np.roll(v, -1, axis=0) - v
+    cross = edges[:, 0] * np.roll(edges, -1, axis=0)[:, 1] - edges[:, 1] * np.roll(edges, -1, axis=0)[:, 0]
+    if np.any(cross < -1e-12):
+        raise ObjectError(f"{source}: outline is not convex (the plant models convex rigid objects)")
+    # centroid of the polygon area
+    x, y = v[:, 0], v[:, 1]
+    c = x * np.roll(y, -1) - np.roll(x, -1) * y
+    a = 0.5 * c.sum()
+    cx = float(np.sum((x + np.roll(x, -1)) * c) / (6 * a))
+    cy = float(np.sum((y + np.roll(y, -1)) * c) / (6 * a))
+    return v - [cx, cy]
+
+
+def parse_size(text: str | None) -> tuple[float, float] | None:
+    """``"40x25"`` or ``"30"`` (mm) -> (width_m, height_m)."""
+    if text is None:
+        return None
+    parts = str(text).lower().replace("mm", "").split("x")
+    try:
+        values = [float(p) for p in parts]
+    except ValueError:
+        raise ObjectError(f"--size {text!r}: expected WIDTHxHEIGHT in mm, e.g. 40x25") from None
+    if len(values) == 1:
+        values = values * 2
+    if len(values) != 2 or not all(math.isfinite(v) and 5.0 <= v <= 60.0 for v in values):
+        raise ObjectError(f"--size {text!r}: width and height must be between 5 and 60 mm")
+    return values[0] * 1e-3, values[1] * 1e-3
+
+
+def make_object(name: str, size: str | None = None, mass_g: float | None = None,
+                corner_radius_mm: float | None = None) -> ObjectSpec:
+    """An object by built-in name, or a polygon from a JSON file of points in mm.
+
+    The JSON file holds ``{"points": [[x, y], ...]}`` or a bare list of points (mm).
+    """
+    if mass_g is not None and not (math.isfinite(mass_g) and 0 < mass_g <= 2000):
+        raise ObjectError(f"--mass-g {mass_g!r}: must be in (0, 2000] g")
+    path = Path(name)
+    if name not in BUILTIN and (path.suffix.lower() == ".json" or path.exists()):
+        if not path.is_file():
+            raise ObjectError(f"{name}: object file does not exist")
+        try:
+            data = json.loads(path.read_text())
+        except (OSError, UnicodeDecodeError, json.JSONDecodeError) as exc:
+            raise ObjectError(f"{name}: not a JSON object file ({exc})") from None
+        pts = data.get("points") if isinstance(data, dict) else data
+        try:
+            verts = np.asarray(pts, dtype=float) * 1e-3
+        except (TypeError, ValueError):
+            raise ObjectError(f"{name}: 'points' must be a list of [x, y] in mm") from None
+        v = validate_polygon(verts, name)
+        w, h = float(np.ptp(v[:, 0])), float(np.ptp(v[:, 1]))
+        mass = (mass_g if mass_g is not None else DEFAULTS["polygon"][1] * 1e3) * 1e-3
+        return ObjectSpec("polygon", w, h, mass, 0.0, tuple(map(tuple, v.tolist())), str(name))
+    if name not in BUILTIN or name == "polygon":
+        raise ObjectError(
+            f"unknown object {name!r}: choose circle, ellipse, rounded-rectangle or a JSON file of points"
+        )
+    (w, h), mass = DEFAULTS[name]
+    parsed = parse_size(size)
+    if parsed is not None:
+        w, h = parsed
+    if name == "circle":
+        if parsed is not None and abs(w - h) > 1e-12 and size is not None and "x" in str(size).lower():
+            raise ObjectError(f"--size {size!r}: a circle has one diameter")
+        h = w
+    r = 0.0
+    if name == "rounded-rectangle":
+        r = (corner_radius_mm * 1e-3) if corner_radius_mm is not None else min(DEFAULT_CORNER_RADIUS_M, 0.4 * min(w, h))
+        if not 0 < r < 0.5 * min(w, h):
+            raise ObjectError("--corner-radius-mm must be > 0 and below half the smaller side")
+    if mass_g is not None:
+        mass = mass_g * 1e-3
+    return ObjectSpec(name, w, h, mass, r)

@@ -1,0 +1,342 @@
+"""The simulated SDH2: two opposed fingers and an object in a pymunk space.
+
+This is the only module that imports pymunk. It exposes what a real hand exposes, through
+named methods: :meth:`Plant.measure` (joint angles and tactile counts), :meth:`Plant.command`
+(target joint angles) and :meth:`Plant.advance` (let the servos move for a while). Ground
+truth (:meth:`Plant.truth`) is for recordings and evaluation only.
+
+Compliance (the paper needs "some compliance in the fingertip surfaces"): every joint is a
+series-elastic, torque-limited position servo. The motor follows the commanded angle along a
+smooth ramp; a torsional spring of stiffness ``joint_stiffness`` (with damping) couples it to
+the link; the motor stalls when the spring torque reaches the joint's torque limit. The
+joint encoders read the motor side, as the SDH2's do, so the compliance (spring deflection)
+is not seen by the kinematics: like rubber on a rigid finger, it lets the commanded contact
+distance be shorter than the object and so produce a grasp force. The default stiffnesses
+(proximal 40 N m/rad, distal 8 N m/rad) give each finger about 2 N/mm along the grasp line
+and the grasp (two fingers in series) about 1 N/mm (measured by ``tests/test_plant.py``).
+
+Pymunk angles are counter-clockwise; finger joint angles are positive closing, so for f1
+(closing clockwise) ``q = -angle`` and for f2 ``q = +angle`` (``q = -sigma * angle``).
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import asdict, dataclass
+
+import numpy as np
+import pymunk
+
+from .hand import FINGER_SIGN, HandGeometry, link_points_w, pad_profile
+from .objects import ObjectSpec
+from .pad import PadLayout, SensorModel
+from .records import Measurement, TruthRecord
+
+FINGER_GROUP = 1
+
+
+@dataclass(frozen=True)
+class PlantParams:
+    """Physical parameters of the simulated hand (SI)."""
+
+    dt_s: float = 0.002
+    motion_time_s: float = 0.06
+    ramp_time_s: float = 0.03
+    max_joint_speed_rad_s: float = math.radians(100.0)
+    joint_stiffness_nm_per_rad: tuple[float, float] = (40.0, 8.0)
+    joint_damping_nms_per_rad: tuple[float, float] = (0.15, 0.02)
+    torque_limit_nm: tuple[float, float] = (2.1, 1.4)
+    link_mass_kg: tuple[float, float] = (0.167, 0.093)
+    link_width_m: float = 0.016
+    friction: float = 1.0
+    gravity_m_s2: tuple[float, float] = (0.0, -9.81)
+    solver_iterations: int = 30
+
+    def __post_init__(self) -> None:
+        if not (self.dt_s > 0 and self.motion_time_s >= self.dt_s and self.ramp_time_s >= 0):
+            raise ValueError("plant timing must satisfy dt > 0, motion_time >= dt, ramp_time >= 0")
+        steps = self.motion_time_s / self.dt_s
+        if abs(steps - round(steps)) > 1e-9:
+            raise ValueError("plant motion_time_s must be a whole multiple of dt_s")
+        if not all(k > 0 for k in self.joint_stiffness_nm_per_rad + self.torque_limit_nm + self.link_mass_kg):
+            raise ValueError("joint stiffness, torque limits and link masses must be > 0")
+        if not self.friction > 0:
+            raise ValueError("plant friction must be > 0")
+
+    @property
+    def steps_per_motion(self) -> int:
+        return int(round(self.motion_time_s / self.dt_s))
+
+    def to_metadata(self) -> dict[str, str]:
+        return {k: repr(v) for k, v in asdict(self).items()}
+
+
+def new_space(params: PlantParams) -> pymunk.Space:
+    """A space set up for SI units (the pymunk defaults assume pixels)."""
+    space = pymunk.Space()
+    space.gravity = (0.0, 0.0)  # the object's weight is applied explicitly; the servos hold the fingers
+    space.iterations = params.solver_iterations
+    space.collision_slop = 1e-5
+    if hasattr(pymunk, "SolverMode"):
+        space.solver_mode = pymunk.SolverMode.BASELINE  # explicit: the default may change
+    return space
+
+
+class _Finger:
+    """Bodies, springs and motor state of one finger."""
+
+    def __init__(self, space, geom: HandGeometry, params: PlantParams, finger: int, q0):
+        self.finger = finger
+        self.sigma = sigma = FINGER_SIGN[finger]
+        base = tuple(geom.base_w(finger))
+        pts = link_points_w(geom, finger, q0)
+        m1, m2 = params.link_mass_kg
+        w = params.link_width_m
+        # proximal link: local frame = W at angle 0, origin at the base joint
+        self.prox = pymunk.Body(m1, pymunk.moment_for_box(m1, (w, geom.l1_m)))
+        self.prox.position = base
+        self.prox.center_of_gravity = (0.0, geom.l1_m / 2)
+        self.prox.angle = -sigma * q0[0]
+        box = pymunk.Poly(self.prox, [(-w / 2, 0.006), (w / 2, 0.006), (w / 2, geom.l1_m - 0.006), (-w / 2, geom.l1_m - 0.006)])
+        # distal link: origin at the distal joint; link frame (x along, y to the grasp side)
+        # maps to body-local (sigma * y, x)
+        s = np.concatenate([np.linspace(-geom.flat_x0_m, 0.0, 4), np.linspace(0.0, geom.pad_length_m, 120)[1:]])
+        surf, _, _ = pad_profile(geom, s)
+        back_y = -0.010
+        poly = [(sigma * y, x) for x, y in surf] + [(sigma * back_y, float(surf[-1, 0])), (sigma * back_y, 0.0)]
+        self.dist = pymunk.Body(m2, pymunk.moment_for_poly(m2, poly))
+        self.dist.position = tuple(pts[1])
+        self.dist.angle = -sigma * (q0[0] + q0[1])
+        self.pad_shape = pymunk.Poly(self.dist, poly)
+        # the distal body's centre of gravity is the polygon centroid
+        self.dist.center_of_gravity = self.pad_shape.center_of_gravity
+        for shape in (box, self.pad_shape):
+            shape.friction = params.friction
+            shape.filter = pymunk.ShapeFilter(group=FINGER_GROUP)
+        static = space.static_body
+        k1, k2 = params.joint_stiffness_nm_per_rad
+        d1, d2 = params.joint_damping_nms_per_rad
+        # rest angle of a DampedRotarySpring is on a.angle - b.angle = sigma * q
+        # Chipmunk's own spring damping treats the bodies as free (about their centres of
+        # gravity) and over-damps a pivoted link: damping is applied explicitly in damp().
+        self.spring1 = pymunk.DampedRotarySpring(static, self.prox, sigma * q0[0], k1, 0.0)
+        self.spring2 = pymunk.DampedRotarySpring(self.prox, self.dist, sigma * q0[1], k2, 0.0)
+        self.damping = (d1, d2)
+        lo1, hi1 = geom.proximal_limits_rad
+        lo2, hi2 = geom.distal_limits_rad
+        # limits are on b.angle - a.angle = -sigma * q
+        lim1 = (-hi1, -lo1) if sigma > 0 else (lo1, hi1)
+        lim2 = (-hi2, -lo2) if sigma > 0 else (lo2, hi2)
+        space.add(
+            self.prox, self.dist, box, self.pad_shape,
+            pymunk.PivotJoint(static, self.prox, base),
+            pymunk.PivotJoint(self.prox, self.dist, tuple(pts[1])),
+            pymunk.RotaryLimitJoint(static, self.prox, *lim1),
+            pymunk.RotaryLimitJoint(self.prox, self.dist, *lim2),
+            self.spring1, self.spring2,
+        )
+        for c in space.constraints:
+            if isinstance(c, (pymunk.PivotJoint, pymunk.RotaryLimitJoint)):
+                c.collide_bodies = False
+        self.stiffness = (k1, k2)
+        self.torque_limit = params.torque_limit_nm
+        self.motor = np.array(q0, dtype=float)
+
+    def link_angles(self) -> tuple[float, float]:
+        """True joint angles of the links (rad), positive closing."""
+        a1, a2 = self.prox.angle, self.dist.angle
+        return -self.sigma * a1, -self.sigma * (a2 - a1)
+
+    def damp(self) -> None:
+        """Viscous joint damping (explicit), on the relative angular velocities."""
+        w1 = self.prox.angular_velocity
+        t2 = -self.damping[1] * (self.dist.angular_velocity - w1)
+        self.prox.torque = -self.damping[0] * w1 - t2
+        self.dist.torque = t2
+
+    def drive(self, q_motor0, q_motor1) -> None:
+        """Set the motor positions, stalling each at its torque limit."""
+        q1, q2 = self.link_angles()
+        k1, k2 = self.stiffness
+        t1, t2 = self.torque_limit
+        q_motor0 = min(max(q_motor0, q1 - t1 / k1), q1 + t1 / k1)
+        q_motor1 = min(max(q_motor1, q2 - t2 / k2), q2 + t2 / k2)
+        self.motor[0], self.motor[1] = q_motor0, q_motor1
+        self.spring1.rest_angle = self.sigma * q_motor0
+        self.spring2.rest_angle = self.sigma * q_motor1
+
+
+class Plant:
+    """The SDH2 fingers f1/f2 and one object, with the texel sensor model.
+
+    Parameters
+    ----------
+    q_open : array (4,)
+        Initial joint angles (open hand), rad.
+    object_pose : (x_m, y_m, angle_rad)
+        Initial pose of the object in W; it is held there by a temporary support until
+        :meth:`release_object`.
+    """
+
+    def __init__(self, geom: HandGeometry, params: PlantParams, layout: PadLayout, sensor: SensorModel,
+                 spec: ObjectSpec, q_open, object_pose, rng: np.random.Generator):
+        self.geom, self.params, self.layout, self.sensor, self.spec = geom, params, layout, sensor, spec
+        self.rng = rng
+        self.space = new_space(params)
+        q_open = np.asarray(q_open, dtype=float)
+        self.fingers = (_Finger(self.space, geom, params, 0, q_open[0:2]), _Finger(self.space, geom, params, 1, q_open[2:4]))
+        self.obj, self.obj_shape = self._make_object(spec, object_pose)
+        self.weight = (spec.mass_kg * params.gravity_m_s2[0], spec.mass_kg * params.gravity_m_s2[1])
+        self.support = [
+            pymunk.PivotJoint(self.space.static_body, self.obj, tuple(object_pose[:2])),
+            pymunk.GearJoint(self.space.static_body, self.obj, float(object_pose[2]), 1.0),
+        ]
+        self.space.add(*self.support)
+        self.time_ns = 0
+        self._steps = 0
+        self._cmd_from = q_open.copy()
+        self._cmd_to = q_open.copy()
+        self._cmd_t = 0.0
+        self._ramp_s = params.ramp_time_s
+
+    def _make_object(self, spec: ObjectSpec, pose):
+        if spec.kind == "circle":
+            moment = pymunk.moment_for_circle(spec.mass_kg, 0.0, spec.width_m / 2)
+            body = pymunk.Body(spec.mass_kg, moment)
+            shape = pymunk.Circle(body, spec.width_m / 2)
+        elif spec.kind == "rounded-rectangle":
+            r = spec.corner_radius_m
+            size = (spec.width_m - 2 * r, spec.height_m - 2 * r)
+            moment = pymunk.moment_for_box(spec.mass_kg, (spec.width_m, spec.height_m))
+            body = pymunk.Body(spec.mass_kg, moment)
+            shape = pymunk.Poly.create_box(body, size, radius=r)
+        else:
+            verts = [tuple(v) for v in spec.outline(256)]
+            moment = pymunk.moment_for_poly(spec.mass_kg, verts)
+            body = pymunk.Body(spec.mass_kg, moment)
+            shape = pymunk.Poly(body, verts)
+        body.position = (float(pose[0]), float(pose[1]))
+        body.angle = float(pose[2])
+        shape.friction = self.params.friction
+        self.space.add(body, shape)
+        return body, shape
+
+    # --- what the hand does ----------------------------------------------------------
+    def command(self, q_target) -> None:
+        """Start moving the motors towards ``q_target`` (rad, 4,) along a smooth ramp."""
+        self._cmd_from = np.concatenate([self.fingers[0].motor, self.fingers[1].motor])
+        self._cmd_to = np.asarray(q_target, dtype=float).copy()
+        span = float(np.max(np.abs(self._cmd_to - self._cmd_from)))
+        self._ramp_s = max(self.params.ramp_time_s, 1.5 * span / self.params.max_joint_speed_rad_s)
+        self._cmd_t = 0.0
+
+    def advance(self, duration_s: float | None = None) -> None:
+        """Let the physics run (default: one motion time) with the servos tracking the ramp."""
+        params = self.params
+        dt = params.dt_s
+        n = params.steps_per_motion if duration_s is None else max(1, int(round(duration_s / dt)))
+        f1, f2 = self.fingers
+        obj = self.obj
+        weight = self.weight
+        step = self.space.step
+        q_from, q_to = self._cmd_from, self._cmd_to
+        for _ in range(n):
+            self._cmd_t += dt
+            x = min(1.0, self._cmd_t / self._ramp_s) if self._ramp_s > 0 else 1.0
+            a = x * x * (3.0 - 2.0 * x)  # smoothstep ramp of the motor position
+            q = q_from + a * (q_to - q_from)
+            f1.drive(q[0], q[1])
+            f2.drive(q[2], q[3])
+            f1.damp()
+            f2.damp()
+            obj.force = weight
+            step(dt)
+        self._steps += n
+        self.time_ns += int(round(n * dt * 1e9))
+
+    def release_object(self) -> None:
+        """Remove the temporary support: from now on friction alone holds the object."""
+        if self.support:
+            self.space.remove(*self.support)
+            self.support = []
+
+    @property
+    def steps(self) -> int:
+        return self._steps
+
+    # --- what the hand measures ----------------------------------------------------------
+    def joints(self) -> np.ndarray:
+        """Encoder readings (motor side), rad, (4,)."""
+        return np.concatenate([self.fingers[0].motor, self.fingers[1].motor])
+
+    def pad_contacts(self, finger: int):
+        """Physical contacts of a distal pad with the object: [(s_m, force_n, point_w), ...]."""
+        f = self.fingers[finger]
+        out = []
+        dt = self.params.dt_s
+
+        def visit(arb):
+            if self.obj_shape not in arb.shapes or f.pad_shape not in arb.shapes:
+                return
+            n = arb.normal
+            force = abs(arb.total_impulse.dot(n)) / dt
+            pts = arb.contact_point_set.points
+            if not pts or force <= 0:
+                return
+            share = force / len(pts)
+            for cp in pts:
+                pw = cp.point_a if arb.shapes[0] is f.pad_shape else cp.point_b
+                out.append((self._s_of_point(f, pw), share, (pw.x, pw.y)))
+
+        f.dist.each_arbiter(visit)
+        return out
+
+    def _s_of_point(self, f: _Finger, point_w) -> float:
+        """Pad coordinate s of a world point on (or near) the distal pad surface."""
+        local = f.dist.world_to_local(point_w)
+        x_l, y_l = local.y, f.sigma * local.x  # body-local -> link frame
+        g = self.geom
+        if x_l <= g.flat_x1_m:
+            return x_l - g.flat_x0_m
+        cx, cy = g.flat_x1_m, g.pad_y_m - g.arc_radius_m
+        phi = math.atan2(x_l - cx, y_l - cy)
+        if phi <= g.arc_angle_rad:
+            return g.flat_length_m + g.arc_radius_m * phi
+        s = np.linspace(g.arc_end_s_m, g.pad_length_m, 200)
+        pts, _, _ = pad_profile(g, s)
+        return float(s[np.argmin(np.hypot(pts[:, 0] - x_l, pts[:, 1] - y_l))])
+
+    def measure(self) -> Measurement:
+        """Joint encoders and both distal tactile frames (noise from the plant's generator)."""
+        t1 = self.sensor.counts(self.layout, [(s, f) for s, f, _ in self.pad_contacts(0)], self.rng)
+        t2 = self.sensor.counts(self.layout, [(s, f) for s, f, _ in self.pad_contacts(1)], self.rng)
+        return Measurement(self.time_ns, self.joints(), t1, t2)
+
+    # --- ground truth (evaluation only) -------------------------------------------------
+    def object_pose(self) -> np.ndarray:
+        p = self.obj.position
+        return np.array([p.x, p.y, self.obj.angle])
+
+    def finite(self) -> bool:
+        pose = self.object_pose()
+        return bool(np.all(np.isfinite(pose)) and all(np.isfinite(f.link_angles()).all() for f in self.fingers))
+
+    def truth(self) -> TruthRecord:
+        pose = self.object_pose()
+        contact = np.full((2, 2), math.nan)
+        radius = np.full(2, math.nan)
+        force = np.zeros(2)
+        for i in range(2):
+            cs = self.pad_contacts(i)
+            if not cs:
+                continue
+            f = np.array([c[1] for c in cs])
+            pts = np.array([c[2] for c in cs])
+            contact[i] = (f[:, None] * pts).sum(axis=0) / f.sum()
+            force[i] = f.sum()
+            local = self.obj.world_to_local(tuple(contact[i]))
+            radius[i] = self.spec.local_radius_m((local.x, local.y))
+        return TruthRecord(self.time_ns, pose, contact, radius, force)
+
+    def link_angles(self) -> np.ndarray:
+        return np.array([*self.fingers[0].link_angles(), *self.fingers[1].link_angles()])

@@ -1,0 +1,141 @@
+"""Records that cross module boundaries: measurements, controller steps, truth, timing.
+
+Frames and signs (fixed for the whole project):
+
+* ``W``: world frame in the grasp plane, origin at the proximal joint of finger f1,
+  x towards the proximal joint of f2, y along the straight fingers away from the palm.
+  Angles are counter-clockwise positive.
+* ``O``: object frame; at iteration 0 its origin is the contact point P1_0 and its axes
+  are those of W; afterwards it rotates with the object by gamma.
+* Joint angles follow the SDH2 convention: 0 = straight, positive = closing (towards the
+  other finger), for both fingers.
+
+Units are SI throughout (m, N, rad, s); times are integer nanoseconds where named
+``*_ns``. Arrays are float64 unless stated otherwise.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import numpy as np
+
+#: Joint order used everywhere inside the project: f1 proximal, f1 distal, f2 proximal,
+#: f2 distal (SDH finger 0 joints 12/13 and finger 2 joints 22/23).
+JOINT_NAMES = (
+    "sdh_finger_12_joint",
+    "sdh_finger_13_joint",
+    "sdh_finger_22_joint",
+    "sdh_finger_23_joint",
+)
+
+#: The other SDH2 joints, written to ``/joint_states`` so that the message is the full hand.
+KNUCKLE_JOINT = "sdh_knuckle_joint"
+THUMB_JOINTS = ("sdh_thumb_2_joint", "sdh_thumb_3_joint")
+
+
+@dataclass(frozen=True)
+class Measurement:
+    """What the hand reports at one sample: joint angles and both distal tactile frames.
+
+    Attributes
+    ----------
+    stamp_ns : int
+        Sample time (simulated or driver time), nanoseconds.
+    joints_rad : ndarray, shape (4,)
+        ``[q11, q12, q21, q22]`` in :data:`JOINT_NAMES` order, rad.
+    texels1, texels2 : ndarray of int, shape (13, 6)
+        Raw 12-bit counts of the distal pads of f1 (matrix 1) and f2 (matrix 5);
+        ``texels[y, x]``, row y = 0 nearest the fingertip.
+    """
+
+    stamp_ns: int
+    joints_rad: np.ndarray
+    texels1: np.ndarray
+    texels2: np.ndarray
+
+
+@dataclass(frozen=True)
+class FingerFit:
+    """One finger's circle as used (or rejected) by the controller at one iteration."""
+
+    ok: bool
+    used: bool
+    reason: str
+    radius_m: float
+    curvature_per_m: float
+    center_o_m: np.ndarray  # (2,), nan when there is none
+    center_w_m: np.ndarray  # (2,), nan when there is none
+    rms_m: float
+    curvature_std_per_m: float
+    arc_span_rad: float
+    n_points: int
+
+
+@dataclass(frozen=True)
+class StepRecord:
+    """The controller's own record of iteration k (topic ``/manipulation/step``).
+
+    Two-element quantities are stacked per finger: row 0 is f1, row 1 is f2.
+    """
+
+    stamp_ns: int
+    segment: int
+    iteration: int
+    use_curvatures: bool
+    stage: int  # 0 virtual circumference, 1 local curvatures (at least one finger)
+    force_n: float  # F_k, mean of both pads
+    finger_force_n: np.ndarray  # (2,)
+    gamma_rad: float  # estimated gamma_k
+    gamma_paper_rad: float  # Eq. (2) value, whatever estimator drives the loop
+    gamma_target_rad: float  # gamma_d
+    gamma_next_rad: float  # gamma_{k+1}, Eq. (8)
+    eps_o_rad: float
+    d_m: float
+    d_next_m: float
+    theta_rad: float  # direction of P1_k -> P2_k in W
+    s_m: np.ndarray  # (2,) pad coordinate of each contact
+    p_contact_w: np.ndarray  # (2, 2) P_i,k
+    normal_w: np.ndarray  # (2, 2) inward (into the object) pad normals at the contacts
+    p_star_w: np.ndarray  # (2, 2) P_i*
+    p_target_w: np.ndarray  # (2, 2) P_i,k+1
+    q_target_rad: np.ndarray  # (4,) Q_k+1
+    reachable: bool
+    p_mapped_o: np.ndarray  # (2, 2) P_i,k^o
+    mapping_flagged: bool
+    fits: tuple[FingerFit, FingerFit]
+    termination: str  # "" while running, else the reason
+    note: str  # fallbacks and other events of this iteration, ";"-separated
+
+
+@dataclass(frozen=True)
+class TruthRecord:
+    """Simulation ground truth at one sample (``/truth/*``); never read by the controller."""
+
+    stamp_ns: int
+    object_pose: np.ndarray  # (3,) x_m, y_m, theta_rad in W
+    contact_w_m: np.ndarray  # (2, 2) true contact points on the object, nan if none
+    contact_radius_m: np.ndarray  # (2,) true local radius of curvature there (inf = flat)
+    contact_force_n: np.ndarray  # (2,) true normal force on each pad
+
+
+@dataclass(frozen=True)
+class TimingRecord:
+    """Wall-clock cost of one iteration (``/manipulation/timing``), seconds."""
+
+    stamp_ns: int
+    iteration: int
+    controller_s: float
+    physics_s: float
+    sensor_s: float
+    logging_s: float
+
+
+@dataclass(frozen=True)
+class RunStatus:
+    """How a run ended, written as metadata ``tactile.status`` at the end of a recording."""
+
+    complete: bool
+    reason: str  # "complete", "interrupted", "error: ..."
+    iterations: int = 0
+    extra: dict = field(default_factory=dict)

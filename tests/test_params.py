@@ -1,0 +1,42 @@
+import math
+
+import pytest
+
+from tactile_cli.params import ControllerParams, ParameterError
+
+
+def test_paper_defaults():
+    p = ControllerParams()
+    assert p.force_target_n == 4.0 and p.mu == 0.4 and p.window == 30
+    assert p.lambda_m_per_n == pytest.approx(0.25e-3)
+    assert p.dgamma_rad == pytest.approx(math.radians(0.25))
+
+
+def test_paper_units_convert_once():
+    p = ControllerParams.from_paper_units(force_n=3, lambda_mm_per_n=0.5, dgamma_deg=0.5, window=10)
+    assert p.lambda_m_per_n == pytest.approx(0.5e-3) and p.dgamma_rad == pytest.approx(math.radians(0.5))
+    back = p.to_paper_units()
+    assert back["lambda_mm_per_n"] == pytest.approx(0.5) and back["window"] == 10
+
+
+@pytest.mark.parametrize(
+    "kwargs, name",
+    [
+        ({"force_target_n": 0.0}, "force_target_n"),
+        ({"mu": -0.1}, "mu"),
+        ({"lambda_m_per_n": 0.0}, "lambda"),
+        ({"window": 2}, "window"),
+        ({"dgamma_rad": 0.0}, "dgamma"),
+        ({"dgamma_rad": float("nan")}, "dgamma"),
+        ({"estimator": "magic"}, "estimator"),
+        ({"fit_method": "kasa"}, "fit_method"),
+    ],
+)
+def test_bad_values_are_rejected_with_their_name(kwargs, name):
+    with pytest.raises(ParameterError, match=name):
+        ControllerParams(**kwargs)
+
+
+def test_unknown_paper_unit_key():
+    with pytest.raises(ParameterError, match="unknown"):
+        ControllerParams.from_paper_units(colour=3)
