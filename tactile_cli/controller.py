@@ -16,10 +16,11 @@ from dataclasses import dataclass, replace
 import numpy as np
 
 from .curvature import CircleFit, fit_circle, map_contacts_to_object, push_window
-from .hand import HandGeometry, hand_contacts_w, hand_ik
+from .hand import HandGeometry, deflected_joints, hand_contacts_w, hand_ik
 from .pad import PadLayout, pad_contact
 from .params import ControllerParams
 from .records import FingerFit, Measurement, StepRecord
+from .rolling import fit_normal_rate, gamma_rolling_increment, normal_angle_o
 
 NAN2 = np.array([math.nan, math.nan])
 
@@ -45,11 +46,12 @@ class Target:
 class InitialGrasp:
     """What iteration 0 fixes: the references of gamma (Eq. 2), O and the rolled distances."""
 
-    joints_rad: np.ndarray  # Q_0
+    joints_rad: np.ndarray  # Q_0 (encoders)
     s_m: np.ndarray  # (2,) contact pad coordinates s_i,0
-    p_w: np.ndarray  # (2, 2) P_i,0
+    p_w: np.ndarray  # (2, 2) P_i,0 of the deflected links
     theta_rad: float  # direction of P1_0 -> P2_0 (E3)
     p2_o: np.ndarray  # P2_0^o = P2_0 - P1_0
+    psi_rad: tuple[float, float]  # world angles of the pad normals at k = 0
 
 
 @dataclass(frozen=True)
@@ -59,11 +61,12 @@ class ControllerState:
     k: int = 0
     initial: InitialGrasp | None = None
     gamma_rad: float = 0.0
-    joints_rad: np.ndarray | None = None  # Q of the previous measurement
+    joints_rad: np.ndarray | None = None  # deflection-compensated joints of the previous measurement
     s_m: np.ndarray | None = None  # contact s of the previous measurement
     p_w: np.ndarray | None = None  # contact points of the previous measurement
     p1_o: np.ndarray | None = None  # previous mapped point of f1
     windows: tuple[np.ndarray, np.ndarray] = (np.zeros((0, 2)), np.zeros((0, 2)))
+    normal_windows: tuple[np.ndarray, np.ndarray] = (np.zeros((0, 2)), np.zeros((0, 2)))  # rows (s, phi)
     segment: int = -1
     best_abs_eps: float = math.inf
     since_best: int = 0
@@ -97,22 +100,6 @@ def gamma_paper(params: ControllerParams, q0: np.ndarray, q: np.ndarray, d_m: fl
     return params.roller_radius_m / d_m * (float(np.sum(q0[0:2] - q[0:2])) - float(np.sum(q0[2:4] - q[2:4])))
 
 
-def gamma_rolling_increment(hand: HandGeometry, q_prev, q, s_prev, s) -> float:
-    """E1: object rotation between two samples from the rolling contacts (joints + tactile).
-
-    Without slip, the object's material point at contact i moves with the finger's material
-    point there: its displacement is the FK displacement of the pad point s (taken midway
-    between the two samples) from Q_prev to Q. Two material points of a rigid body fix its
-    rotation: ``dgamma = cross(P2 - P1, dp2 - dp1) / |P2 - P1|^2``.
-    """
-    s_mid = 0.5 * (np.asarray(s_prev) + np.asarray(s))
-    p_prev, _ = hand_contacts_w(hand, q_prev, s_mid)
-    p_now, _ = hand_contacts_w(hand, q, s_mid)
-    dp = p_now - p_prev
-    line = 0.5 * ((p_now[1] - p_now[0]) + (p_prev[1] - p_prev[0]))
-    return _cross(line, dp[1] - dp[0]) / float(line @ line)
-
-
 def distance_step(params: ControllerParams, eps_f: float) -> float:
     """Eq. (14) with E5: Delta d for the force error eps_f = F_k - F_d."""
     lam = params.lambda_m_per_n
@@ -143,7 +130,7 @@ def usable_radius(fit: CircleFit, params: ControllerParams, normal_o: np.ndarray
     if not fit.ok:
         return None, fit.reason
     k = float(fit.curvature_per_m)
-    if fit.method == "tangent":
+    if fit.method in ("tangent", "rolling"):
         signed_k = k
     else:  # free fits: the side of the centre relative to the inward normal at the contact
         side = float((fit.center_m - contact_o) @ normal_o) if k != 0 else 0.0
@@ -179,6 +166,7 @@ class Observation:
     mapping_flagged: bool
     mapping_residual_m: float
     windows: tuple[np.ndarray, np.ndarray]
+    normal_windows: tuple[np.ndarray, np.ndarray]
     initial: InitialGrasp
 
 
@@ -206,16 +194,25 @@ def observe(state: ControllerState, meas: Measurement, params: ControllerParams,
         return state, f"{DEGENERATE}: contacts coincide (d = {d * 1e3:.3f} mm)"
     theta = math.atan2(line[1], line[0])
 
+    # the links under load (compliance compensation): where the contacts really are
+    q_link = deflected_joints(hand, q, s, forces, n, params.joint_stiffness_nm_per_rad)
+    p_link, n_link = hand_contacts_w(hand, q_link, s)
+    line_link = p_link[1] - p_link[0]
+    d_link = float(math.hypot(*line_link))
+    theta_link = math.atan2(line_link[1], line_link[0])
+
     # line 6: gamma_k (E1)
     if state.initial is None:
-        initial = InitialGrasp(q.copy(), s.copy(), p.copy(), theta, p[1] - p[0])
+        n_link0 = hand_contacts_w(hand, q_link, s)[1]
+        psi0 = tuple(math.atan2(float(v[1]), float(v[0])) for v in n_link0)
+        initial = InitialGrasp(q.copy(), s.copy(), p_link.copy(), theta, p_link[1] - p_link[0], psi0)
         gamma = 0.0
     else:
         initial = state.initial
         if params.estimator == "paper":
             gamma = gamma_paper(params, initial.joints_rad, q, d)
         else:
-            gamma = state.gamma_rad + gamma_rolling_increment(hand, state.joints_rad, q, state.s_m, s)
+            gamma = state.gamma_rad + gamma_rolling_increment(hand, state.joints_rad, q_link, state.s_m, s)
     g_paper = gamma_paper(params, initial.joints_rad, q, d)
 
     # object-frame mapping (E6) and the sliding windows (E7)
@@ -225,18 +222,24 @@ def observe(state: ControllerState, meas: Measurement, params: ControllerParams,
     else:
         rolled = np.abs(s - initial.s_m)  # L_i,k = |s_i,k - s_i,0| (not a path length)
         first = k <= 1 or state.p1_o is None
-        predicted = _rot(-gamma, p[0] - initial.p_w[0]) if first else None
-        mapped = map_contacts_to_object(d, theta, gamma, float(rolled[0]), float(rolled[1]), initial.p2_o,
+        predicted = _rot(-gamma, p_link[0] - initial.p_w[0]) if first else None
+        mapped = map_contacts_to_object(d_link, theta_link, gamma, float(rolled[0]), float(rolled[1]), initial.p2_o,
                                         None if first else state.p1_o, predicted)
         mapped_p1, mapped_p2, flagged, residual = mapped.p1_o, mapped.p2_o, mapped.flagged, mapped.residual_m
     windows = (
         push_window(state.windows[0], mapped_p1, params.window),
         push_window(state.windows[1], mapped_p2, params.window),
     )
+    normal_windows = tuple(
+        push_window(state.normal_windows[i], np.array([s[i], normal_angle_o(n_link[i], gamma, initial.psi_rad[i])]),
+                    params.window)
+        for i in range(2)
+    )
     obs = Observation(k, meas.stamp_ns, forces, float(forces.mean()), s, p, n, d, theta, gamma, g_paper,
-                      np.stack([mapped_p1, mapped_p2]), bool(flagged), float(residual), windows, initial)
-    new_state = replace(state, k=k + 1, initial=initial, gamma_rad=gamma, joints_rad=q, s_m=s, p_w=p,
-                        p1_o=mapped_p1, windows=windows)
+                      np.stack([mapped_p1, mapped_p2]), bool(flagged), float(residual), windows, normal_windows,
+                      initial)
+    new_state = replace(state, k=k + 1, initial=initial, gamma_rad=gamma, joints_rad=q_link, s_m=s, p_w=p_link,
+                        p1_o=mapped_p1, windows=windows, normal_windows=normal_windows)
     return new_state, obs
 
 
@@ -246,7 +249,10 @@ def fit_fingers(obs: Observation, params: ControllerParams, method: str | None =
     out = []
     for i in range(2):
         normal_o = _rot(-obs.gamma_rad, obs.normal_w[i])
-        fit = fit_circle(obs.windows[i], method, contact_m=obs.p_mapped_o[i], normal=normal_o)
+        if method == "rolling":
+            fit = fit_normal_rate(obs.normal_windows[i], i, obs.p_mapped_o[i], normal_o)
+        else:
+            fit = fit_circle(obs.windows[i], method, contact_m=obs.p_mapped_o[i], normal=normal_o)
         r, why = usable_radius(fit, params, normal_o, obs.p_mapped_o[i])
         out.append((fit, r, why))
     return out
@@ -274,9 +280,13 @@ def step(
     force = obs.force_n
     eps_o = target.gamma_rad - gamma  # Eq. (3)
 
-    # Eq. (8) with E4, and E3 for the direction of the target contact line
+    # Eq. (8) with E4; the direction of the target contact line (E3, and E11 of the README)
     gamma_next = next_gamma(params, gamma, eps_o)
-    u_next = _u(obs.initial.theta_rad + gamma_next)
+    if params.line_direction == "absolute":
+        theta_next = obs.initial.theta_rad + gamma_next  # E3 as written
+    else:
+        theta_next = obs.theta_rad + (gamma_next - gamma)  # E11: turn the measured line by the step
+    u_next = _u(theta_next)
     r_mid = 0.5 * (p[0] + p[1])
     sign = (-1.0, 1.0)
     p_star = np.stack([r_mid + sign[i] * (d / 2) * u_next for i in range(2)])  # Eq. (4)-(7) (E2)
@@ -291,7 +301,10 @@ def step(
                 fits.append(_finger_fit_record(fit, False, why, NAN2))
                 continue
             center_w = p[i] + r * n[i]  # centre at distance r along the inward normal
-            p_star[i] = center_w + sign[i] * r * u_next  # Eq. (9)-(12) with E3
+            if params.line_direction == "absolute":
+                p_star[i] = center_w + sign[i] * r * u_next  # Eq. (9)-(12) with E3 as written
+            else:  # E11: turn the contact about the centre of its circle by the step
+                p_star[i] = center_w - r * _rot(gamma_next - gamma, n[i])
             fits.append(_finger_fit_record(fit, True, "", center_w))
             stage = 1
     else:

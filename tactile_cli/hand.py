@@ -246,3 +246,32 @@ def hand_ik(geom: HandGeometry, targets_w, s_m, q_near=None):
     q = np.concatenate([r1.q_rad, r2.q_rad])
     reason = "; ".join(r for r in (r1.reason, r2.reason) if r)
     return q, (r1.reachable and r2.reachable), reason
+
+
+def pad_jacobian(geom: HandGeometry, finger: int, q_rad, s_m: float, eps: float = 1e-6) -> np.ndarray:
+    """d(pad point)/d(q_proximal, q_distal), (2, 2), by central differences of the FK."""
+    q = np.asarray(q_rad, dtype=float)
+    cols = []
+    for j in range(2):
+        dq = np.zeros(2)
+        dq[j] = eps
+        p_plus, _ = pad_point_w(geom, finger, q + dq, s_m)
+        p_minus, _ = pad_point_w(geom, finger, q - dq, s_m)
+        cols.append((p_plus - p_minus) / (2 * eps))
+    return np.stack(cols, axis=1)
+
+
+def deflected_joints(geom: HandGeometry, joints_rad, s_m, forces_n, normals_w, stiffness_nm_per_rad) -> np.ndarray:
+    """Link angles under load, from the encoder (motor-side) angles and the measured contacts.
+
+    Each joint is a spring of known stiffness between motor and link: at rest the spring
+    torque balances the contact torque ``J^T f`` with ``f = -F n`` (the object pushes the pad
+    outward), so ``q_link = q_motor + K^-1 J^T f``. A stiffness of ``inf`` means no deflection.
+    """
+    q = np.asarray(joints_rad, dtype=float).copy()
+    k = np.asarray(stiffness_nm_per_rad, dtype=float)
+    for i in range(2):
+        f = -float(forces_n[i]) * np.asarray(normals_w[i], dtype=float)
+        jac = pad_jacobian(geom, i, q[2 * i:2 * i + 2], float(s_m[i]))
+        q[2 * i:2 * i + 2] += (jac.T @ f) / k
+    return q

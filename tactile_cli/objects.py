@@ -21,10 +21,10 @@ BUILTIN = ("circle", "ellipse", "rounded-rectangle", "polygon")
 DEFAULTS = {
     "circle": ((0.030, 0.030), 0.030),
     "ellipse": ((0.030, 0.042), 0.030),
-    "rounded-rectangle": ((0.028, 0.040), 0.030),
+    "rounded-rectangle": ((0.040, 0.030), 0.030),
     "polygon": ((0.0, 0.0), 0.030),
 }
-DEFAULT_CORNER_RADIUS_M = 0.006
+DEFAULT_CORNER_RADIUS_M = 0.013
 
 
 class ObjectError(ValueError):

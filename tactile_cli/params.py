@@ -11,7 +11,8 @@ import math
 from dataclasses import asdict, dataclass, fields, replace
 
 ESTIMATORS = ("rolling", "paper")
-FIT_METHODS = ("tangent", "geometric", "hyper")
+LINE_DIRECTIONS = ("incremental", "absolute")
+FIT_METHODS = ("rolling", "tangent", "geometric", "hyper")
 
 
 class ParameterError(ValueError):
@@ -41,10 +42,23 @@ class ControllerParams:
     estimator : str
         E1: ``"rolling"`` (rigid-body rolling kinematics from joints and tactile contact
         points, the default) or ``"paper"`` (Eq. 2 with its parentheses restored).
+    joint_stiffness_nm_per_rad : tuple of float
+        Hand calibration: stiffness of the (proximal, distal) joints between encoder and
+        link, used to estimate the deflected link angles for the rolling estimator and the
+        object-frame mapping (:func:`tactile_cli.hand.deflected_joints`). ``inf`` disables
+        the compensation.
     roller_radius_m : float
         R of Eq. (2) (the fingertip radius the roller approximation assumes), m.
+    line_direction : str
+        Direction of the target contact line: ``"incremental"`` turns the measured line by
+        the step of Eq. (8), ``theta_k + (gamma_{k+1} - gamma_k)`` (the default), or
+        ``"absolute"``: E3 as written, ``theta_0 + gamma_{k+1}``, which assumes the contact
+        line turns with the object; on rolling fingertips it does not, and the commanded
+        turn then grows every iteration (see the README).
     fit_method : str
-        Circle fit used in stage 2: ``"tangent"`` (circle tangent to the pad at the
+        Curvature estimate used in stage 2: ``"rolling"`` (rate of turn of the contact
+        normal per rolled arc length, :func:`tactile_cli.rolling.fit_normal_rate`),
+        ``"tangent"`` (circle tangent to the pad at the
         current contact, one unknown), ``"geometric"`` (free regression, Hyper then
         orthogonal refinement) or ``"hyper"`` (free algebraic fit only).
     contact_threshold_n : float
@@ -67,7 +81,9 @@ class ControllerParams:
     no_improvement_iterations: int = 20
     estimator: str = "rolling"
     roller_radius_m: float = 0.0627
-    fit_method: str = "tangent"
+    joint_stiffness_nm_per_rad: tuple = (40.0, 8.0)
+    line_direction: str = "incremental"
+    fit_method: str = "rolling"
     contact_threshold_n: float = 0.2
     min_fit_radius_m: float = 0.002
     max_fit_radius_m: float = 0.25
@@ -92,6 +108,9 @@ class ControllerParams:
             value = getattr(self, name)
             if not isinstance(value, (int, float)) or not math.isfinite(value) or value <= 0:
                 raise ParameterError(f"{name} ({label}) must be a finite number > 0, got {value!r}")
+        stiff = self.joint_stiffness_nm_per_rad
+        if len(stiff) != 2 or not all(isinstance(v, (int, float)) and v > 0 for v in stiff):
+            raise ParameterError(f"joint_stiffness_nm_per_rad must be two numbers > 0 (inf allowed), got {stiff!r}")
         if not isinstance(self.window, int) or self.window < 3:
             raise ParameterError(f"window (m) must be an integer >= 3, got {self.window!r}")
         if not isinstance(self.no_improvement_iterations, int) or self.no_improvement_iterations < 1:
@@ -102,6 +121,10 @@ class ControllerParams:
             raise ParameterError(f"dgamma_rad must be at most 10 deg, got {math.degrees(self.dgamma_rad):g} deg")
         if self.estimator not in ESTIMATORS:
             raise ParameterError(f"estimator must be one of {', '.join(ESTIMATORS)}, got {self.estimator!r}")
+        if self.line_direction not in LINE_DIRECTIONS:
+            raise ParameterError(
+                f"line_direction must be one of {', '.join(LINE_DIRECTIONS)}, got {self.line_direction!r}"
+            )
         if self.fit_method not in FIT_METHODS:
             raise ParameterError(f"fit_method must be one of {', '.join(FIT_METHODS)}, got {self.fit_method!r}")
         if self.min_fit_radius_m >= self.max_fit_radius_m:
@@ -120,6 +143,7 @@ class ControllerParams:
         "estimator": ("estimator", None),
         "roller_radius_mm": ("roller_radius_m", 1e-3),
         "fit_method": ("fit_method", None),
+        "line_direction": ("line_direction", None),
         "contact_threshold_n": ("contact_threshold_n", 1.0),
         "min_fit_radius_mm": ("min_fit_radius_m", 1e-3),
         "max_fit_radius_mm": ("max_fit_radius_m", 1e-3),

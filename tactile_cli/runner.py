@@ -330,6 +330,23 @@ def _segment_summary(index, seg, steps, reason, plant, state, start_pose) -> Seg
     )
 
 
+def build_config(object_name: str = "ellipse", size: str | None = None, mass_g: float | None = None,
+                 corner_radius_mm: float | None = None, protocol: str | None = None,
+                 controller: ControllerParams | None = None, gravity: bool = True,
+                 max_iterations: int | None = None, seed: int = 0) -> RunConfig:
+    """A run configuration from command-line values (paper units); ValueError when invalid."""
+    from .objects import make_object
+
+    spec = make_object(object_name, size, mass_g, corner_radius_mm)
+    plant = PlantParams() if gravity else replace(PlantParams(), gravity_m_s2=(0.0, 0.0))
+    config = RunConfig(spec, controller=controller or ControllerParams(), plant=plant, seed=int(seed),
+                       protocol=parse_protocol(protocol) if protocol else PAPER_PROTOCOL)
+    if max_iterations is not None:
+        config = replace(config, max_iterations_per_segment=int(max_iterations))
+    grasp_pose(config, np.random.default_rng(0))  # fails early when the object does not fit the hand
+    return config
+
+
 def simulate(config: RunConfig, output, progress=None) -> RunSummary:
     """Run and write the recording to ``output`` (temporary name, renamed when finished)."""
     from .recording import RecordingWriter
@@ -341,8 +358,8 @@ def simulate(config: RunConfig, output, progress=None) -> RunSummary:
         hand_metadata=config.hand.to_metadata(),
     ) as writer:
         summary = run(config, writer, progress)
-        extra = {"reason": summary.reason, "sim_time_s": repr(summary.sim_time_s)}
-        writer.close(RunStatus(True, "complete" if summary.complete else summary.reason, summary.iterations, extra))
+        extra = {"sim_time_s": repr(summary.sim_time_s), "segments": str(len(summary.segments))}
+        writer.close(RunStatus(True, summary.reason, summary.iterations, extra))
     return summary
 
 

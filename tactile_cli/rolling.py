@@ -1,0 +1,96 @@
+"""Rolling-contact kinematics: what the hand learns from joints and tactile contacts alone.
+
+Two estimators beyond the paper, both functions of measurements only:
+
+* :func:`gamma_rolling_increment` (E1): the object's rotation between two samples. Without
+  slip the object's material point at each contact moves with the finger's material point
+  there, and two material points of a rigid body fix its rotation.
+* :func:`fit_normal_rate`: the object's local curvature at a contact from how fast the
+  contact normal turns, relative to the object, per unit of rolled arc length
+  (``kappa = d(psi - gamma)/d(arc)``, with psi the world angle of the pad normal). It needs
+  no object-frame mapping, whose small sagitta errors dominate the circle fits on the few
+  millimetres of rolling a manipulation produces.
+
+Frames and signs as in :mod:`tactile_cli.records`; SI units.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+from .curvature import CircleFit
+from .hand import FINGER_SIGN, HandGeometry, hand_contacts_w
+
+NAN2 = np.array([math.nan, math.nan])
+
+
+def gamma_rolling_increment(hand: HandGeometry, q_prev, q, s_prev, s) -> float:
+    """Object rotation between two samples (rad) from the rolling contacts.
+
+    The displacement of each contact's material point is the FK displacement of the pad
+    point s (taken midway between the two samples) from Q_prev to Q; then
+    ``dgamma = cross(P2 - P1, dp2 - dp1) / |P2 - P1|^2``.
+    """
+    s_mid = 0.5 * (np.asarray(s_prev, dtype=float) + np.asarray(s, dtype=float))
+    p_prev, _ = hand_contacts_w(hand, q_prev, s_mid)
+    p_now, _ = hand_contacts_w(hand, q, s_mid)
+    dp = (p_now[1] - p_prev[1]) - (p_now[0] - p_prev[0])
+    line = 0.5 * ((p_now[1] - p_now[0]) + (p_prev[1] - p_prev[0]))
+    return float(line[0] * dp[1] - line[1] * dp[0]) / float(line @ line)
+
+
+def normal_angle_o(normal_w, gamma_rad: float, reference_rad: float) -> float:
+    """World angle of a pad normal relative to ``reference_rad``, minus gamma (unwrapped)."""
+    psi = math.atan2(float(normal_w[1]), float(normal_w[0]))
+    rel = (psi - reference_rad + math.pi) % (2 * math.pi) - math.pi
+    return rel - gamma_rad
+
+
+def fit_normal_rate(window, finger: int, contact_o, normal_o, min_span_m: float = 0.5e-3) -> CircleFit:
+    """Signed local curvature of the object at finger ``finger`` from its rolling history.
+
+    Parameters
+    ----------
+    window : ndarray, shape (n, 2)
+        Rows ``(s_m, phi_rad)``: pad coordinate of the contact and the pad normal's angle
+        relative to the object (:func:`normal_angle_o`), over the last n iterations.
+    contact_o, normal_o : ndarray, shape (2,)
+        Current contact point and inward normal in O (anchor of the returned circle).
+
+    Returns
+    -------
+    CircleFit
+        ``method="rolling"``; curvature positive for a convex object (centre on the
+        inward normal). The arc on the object equals the arc rolled on the pad (no slip);
+        moving towards the pad tip runs clockwise around the object at f1 and
+        counter-clockwise at f2, hence ``kappa = sign * d(phi)/ds`` with sign -1 for f1.
+        ``rms_m`` is the RMS normal-angle residual times half the rolled span (an
+        equivalent distance); ``curvature_std_per_m`` the slope's standard error.
+    """
+    w = np.asarray(window, dtype=float)
+    n = len(w)
+
+    def failure(reason):
+        return CircleFit(False, reason, "rolling", math.nan, NAN2, NAN2, math.nan, math.nan, math.nan, n)
+
+    if n < 3:
+        return failure("too few points")
+    if not np.all(np.isfinite(w)):
+        return failure("non-finite points")
+    s, phi = w[:, 0], w[:, 1]
+    span = float(s.max() - s.min())
+    if span < min_span_m:
+        return failure(f"rolled span {span * 1e3:.2f} mm too short")
+    sc = s - s.mean()
+    sxx = float(sc @ sc)
+    slope = float(sc @ (phi - phi.mean())) / sxx
+    resid = phi - phi.mean() - slope * sc
+    dof = max(n - 2, 1)
+    sigma = math.sqrt(float(resid @ resid) / dof)
+    kappa = -FINGER_SIGN[finger] * slope
+    normal = np.asarray(normal_o, dtype=float)
+    normal = normal / math.hypot(*normal)
+    return CircleFit(True, "", "rolling", kappa, np.asarray(contact_o, dtype=float).copy(), normal,
+                     sigma * span / 2, sigma / math.sqrt(sxx), abs(kappa) * span, n)
