@@ -129,6 +129,25 @@ def pad_profile(geom: HandGeometry, s_m):
     return np.stack([x, y], axis=-1), np.stack([nx, ny], axis=-1), curvature
 
 
+def _profile_scalar(geom: HandGeometry, s: float):
+    """:func:`pad_profile` for one float s (the controller's hot path): (x, y, nx, ny)."""
+    s = min(s, geom.pad_length_m)
+    lf = geom.flat_length_m
+    if s <= lf:
+        return geom.flat_x0_m + s, geom.pad_y_m, 0.0, 1.0
+    r = geom.arc_radius_m
+    if s <= geom.arc_end_s_m:
+        phi = (s - lf) / r
+        sp, cp = math.sin(phi), math.cos(phi)
+        return geom.flat_x1_m + r * sp, geom.pad_y_m - r + r * cp, sp, cp
+    rt, phi_end = geom.tip_radius_m, geom.arc_angle_rad
+    end_x = geom.flat_x1_m + r * math.sin(phi_end)
+    end_y = geom.pad_y_m - r + r * math.cos(phi_end)
+    psi = phi_end + (s - geom.arc_end_s_m) / rt
+    sp, cp = math.sin(psi), math.cos(psi)
+    return end_x - rt * math.sin(phi_end) + rt * sp, end_y - rt * math.cos(phi_end) + rt * cp, sp, cp
+
+
 def _u(sigma: float, a):
     return np.stack([sigma * np.sin(a), np.cos(a)], axis=-1)
 
@@ -155,11 +174,18 @@ def pad_point_w(geom: HandGeometry, finger: int, q_rad, s_m):
     b, c = float(q_rad[0]), float(q_rad[1])
     sigma = FINGER_SIGN[finger]
     a = b + c
+    sa, ca = math.sin(a), math.cos(a)
+    bx = 0.0 if finger == 0 else geom.base_distance_m
+    j2x, j2y = bx + geom.l1_m * sigma * math.sin(b), geom.l1_m * math.cos(b)
+    if np.ndim(s_m) == 0:
+        x, y, nx, ny = _profile_scalar(geom, float(s_m))
+        point = np.array([j2x + x * sigma * sa + y * sigma * ca, j2y + x * ca - y * sa])
+        normal = np.array([nx * sigma * sa + ny * sigma * ca, nx * ca - ny * sa])
+        return point, normal
     local, n_local, _ = pad_profile(geom, s_m)
-    u = np.array([sigma * math.sin(a), math.cos(a)])
-    g = np.array([sigma * math.cos(a), -math.sin(a)])
-    j2 = geom.base_w(finger) + geom.l1_m * np.array([sigma * math.sin(b), math.cos(b)])
-    point = j2 + local[..., :1] * u + local[..., 1:] * g
+    u = np.array([sigma * sa, ca])
+    g = np.array([sigma * ca, -sa])
+    point = np.array([j2x, j2y]) + local[..., :1] * u + local[..., 1:] * g
     normal = n_local[..., :1] * u + n_local[..., 1:] * g
     return point, normal
 
@@ -204,7 +230,7 @@ def finger_ik(geom: HandGeometry, finger: int, target_w, s_m: float, q_near=None
     (default: the more closed distal joint) is returned.
     """
     sigma = FINGER_SIGN[finger]
-    (px, py), _, _ = pad_profile(geom, s_m)
+    px, py, _, _ = _profile_scalar(geom, float(s_m))
     length = math.hypot(px, py)
     delta = math.atan2(py, px)
     rel = np.asarray(target_w, dtype=float) - geom.base_w(finger)
@@ -248,17 +274,20 @@ def hand_ik(geom: HandGeometry, targets_w, s_m, q_near=None):
     return q, (r1.reachable and r2.reachable), reason
 
 
-def pad_jacobian(geom: HandGeometry, finger: int, q_rad, s_m: float, eps: float = 1e-6) -> np.ndarray:
-    """d(pad point)/d(q_proximal, q_distal), (2, 2), by central differences of the FK."""
-    q = np.asarray(q_rad, dtype=float)
-    cols = []
-    for j in range(2):
-        dq = np.zeros(2)
-        dq[j] = eps
-        p_plus, _ = pad_point_w(geom, finger, q + dq, s_m)
-        p_minus, _ = pad_point_w(geom, finger, q - dq, s_m)
-        cols.append((p_plus - p_minus) / (2 * eps))
-    return np.stack(cols, axis=1)
+def pad_jacobian(geom: HandGeometry, finger: int, q_rad, s_m: float) -> np.ndarray:
+    """d(pad point)/d(q_proximal, q_distal), (2, 2).
+
+    The pad point is ``J2(b) + L u(b + c + delta)`` (see :func:`finger_ik`), and
+    ``du/da = (sigma cos a, -sin a)``.
+    """
+    b, c = float(q_rad[0]), float(q_rad[1])
+    sigma = FINGER_SIGN[finger]
+    x, y, _, _ = _profile_scalar(geom, float(s_m))
+    length, delta = math.hypot(x, y), math.atan2(y, x)
+    e = b + c + delta
+    d_e = (length * sigma * math.cos(e), -length * math.sin(e))
+    d_b = (geom.l1_m * sigma * math.cos(b) + d_e[0], -geom.l1_m * math.sin(b) + d_e[1])
+    return np.array([[d_b[0], d_e[0]], [d_b[1], d_e[1]]])
 
 
 def deflected_joints(geom: HandGeometry, joints_rad, s_m, forces_n, normals_w, stiffness_nm_per_rad) -> np.ndarray:

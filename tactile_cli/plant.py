@@ -74,7 +74,7 @@ class PlantParams:
 def new_space(params: PlantParams) -> pymunk.Space:
     """A space set up for SI units (the pymunk defaults assume pixels)."""
     space = pymunk.Space()
-    space.gravity = (0.0, 0.0)  # the object's weight is applied explicitly; the servos hold the fingers
+    space.gravity = params.gravity_m_s2  # on the fingers too: the servos hold them (encoders do not see the sag)
     space.iterations = params.solver_iterations
     space.collision_slop = 1e-5
     if hasattr(pymunk, "SolverMode"):
@@ -117,11 +117,10 @@ class _Finger:
         k1, k2 = params.joint_stiffness_nm_per_rad
         d1, d2 = params.joint_damping_nms_per_rad
         # rest angle of a DampedRotarySpring is on a.angle - b.angle = sigma * q
-        # Chipmunk's own spring damping treats the bodies as free (about their centres of
-        # gravity) and over-damps a pivoted link: damping is applied explicitly in damp().
-        self.spring1 = pymunk.DampedRotarySpring(static, self.prox, sigma * q0[0], k1, 0.0)
-        self.spring2 = pymunk.DampedRotarySpring(self.prox, self.dist, sigma * q0[1], k2, 0.0)
-        self.damping = (d1, d2)
+        # Chipmunk's spring damping is implicit (stable for any value); it acts on the
+        # bodies' own inertia, so its coefficients are smaller than a joint-level damper's.
+        self.spring1 = pymunk.DampedRotarySpring(static, self.prox, sigma * q0[0], k1, d1)
+        self.spring2 = pymunk.DampedRotarySpring(self.prox, self.dist, sigma * q0[1], k2, d2)
         lo1, hi1 = geom.proximal_limits_rad
         lo2, hi2 = geom.distal_limits_rad
         # limits are on b.angle - a.angle = -sigma * q
@@ -146,13 +145,6 @@ class _Finger:
         """True joint angles of the links (rad), positive closing."""
         a1, a2 = self.prox.angle, self.dist.angle
         return -self.sigma * a1, -self.sigma * (a2 - a1)
-
-    def damp(self) -> None:
-        """Viscous joint damping (explicit), on the relative angular velocities."""
-        w1 = self.prox.angular_velocity
-        t2 = -self.damping[1] * (self.dist.angular_velocity - w1)
-        self.prox.torque = -self.damping[0] * w1 - t2
-        self.dist.torque = t2
 
     def drive(self, q_motor0, q_motor1) -> None:
         """Set the motor positions, stalling each at its torque limit."""
@@ -186,7 +178,6 @@ class Plant:
         q_open = np.asarray(q_open, dtype=float)
         self.fingers = (_Finger(self.space, geom, params, 0, q_open[0:2]), _Finger(self.space, geom, params, 1, q_open[2:4]))
         self.obj, self.obj_shape = self._make_object(spec, object_pose)
-        self.weight = (spec.mass_kg * params.gravity_m_s2[0], spec.mass_kg * params.gravity_m_s2[1])
         self.support = [
             pymunk.PivotJoint(self.space.static_body, self.obj, tuple(object_pose[:2])),
             pymunk.GearJoint(self.space.static_body, self.obj, float(object_pose[2]), 1.0),
@@ -227,29 +218,29 @@ class Plant:
         self._cmd_from = np.concatenate([self.fingers[0].motor, self.fingers[1].motor])
         self._cmd_to = np.asarray(q_target, dtype=float).copy()
         span = float(np.max(np.abs(self._cmd_to - self._cmd_from)))
-        self._ramp_s = max(self.params.ramp_time_s, 1.5 * span / self.params.max_joint_speed_rad_s)
+        self._ramp_s = max(self.params.ramp_time_s, 1.5 * span / self.params.max_joint_speed_rad_s, self.params.dt_s)
         self._cmd_t = 0.0
 
     def advance(self, duration_s: float | None = None) -> None:
-        """Let the physics run (default: one motion time) with the servos tracking the ramp."""
-        params = self.params
-        dt = params.dt_s
-        n = params.steps_per_motion if duration_s is None else max(1, int(round(duration_s / dt)))
+        """Let the physics run (default: one motion time) with the servos tracking the ramp.
+
+        The motor positions change only during the ramp; afterwards the springs hold them
+        and the loop is bare physics stepping.
+        """
+        dt = self.params.dt_s
+        n = self.params.steps_per_motion if duration_s is None else max(1, int(round(duration_s / dt)))
         f1, f2 = self.fingers
-        obj = self.obj
-        weight = self.weight
         step = self.space.step
         q_from, q_to = self._cmd_from, self._cmd_to
+        ramp = self._ramp_s
         for _ in range(n):
-            self._cmd_t += dt
-            x = min(1.0, self._cmd_t / self._ramp_s) if self._ramp_s > 0 else 1.0
-            a = x * x * (3.0 - 2.0 * x)  # smoothstep ramp of the motor position
-            q = q_from + a * (q_to - q_from)
-            f1.drive(q[0], q[1])
-            f2.drive(q[2], q[3])
-            f1.damp()
-            f2.damp()
-            obj.force = weight
+            if self._cmd_t < ramp:
+                self._cmd_t += dt
+                x = min(1.0, self._cmd_t / ramp)
+                a = x * x * (3.0 - 2.0 * x)  # smoothstep ramp of the motor position
+                q = q_from + a * (q_to - q_from)
+                f1.drive(q[0], q[1])
+                f2.drive(q[2], q[3])
             step(dt)
         self._steps += n
         self.time_ns += int(round(n * dt * 1e9))

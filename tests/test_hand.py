@@ -93,3 +93,24 @@ def test_hand_contacts_stack_both_fingers():
     # symmetric joints give mirror-symmetric contacts
     assert p[0][0] + p[1][0] == pytest.approx(0.066)
     assert p[0][1] == pytest.approx(p[1][1])
+
+
+def test_scalar_and_vector_fk_agree_and_jacobian_matches_differences():
+    from tactile_cli.hand import pad_jacobian
+
+    s = np.linspace(-0.005, GEOM.pad_length_m + 0.002, 41)
+    for finger in (0, 1):
+        q = [0.3, -0.2]
+        pv, nv = pad_point_w(GEOM, finger, q, s)
+        for i, si in enumerate(s):
+            ps, ns = pad_point_w(GEOM, finger, q, float(si))
+            np.testing.assert_allclose(ps, pv[i], atol=1e-15)
+            np.testing.assert_allclose(ns, nv[i], atol=1e-15)
+        for si in (0.005, 0.02, 0.04):
+            jac = pad_jacobian(GEOM, finger, q, si)
+            eps = 1e-7
+            for j in range(2):
+                dq = np.zeros(2)
+                dq[j] = eps
+                num = (pad_point_w(GEOM, finger, np.add(q, dq), si)[0] - pad_point_w(GEOM, finger, np.subtract(q, dq), si)[0]) / (2 * eps)
+                np.testing.assert_allclose(jac[:, j], num, atol=1e-8)
