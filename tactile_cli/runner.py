@@ -81,6 +81,7 @@ class GraspParams:
     contact_force_n: float = 0.3
     jitter_xy_m: tuple[float, float] = (0.001, 0.002)
     jitter_angle_rad: float = math.radians(3.0)
+    squeeze_force_n: float | None = None  # grasp force before iteration 0 (None: F_d)
     squeeze_tolerance_n: float = 0.15
     max_squeeze_steps: int = 80
     settle_s: float = 0.2
@@ -217,9 +218,15 @@ def blind_grasp(plant: Plant, config: RunConfig, a0: float) -> str:
 
     gain = 0.004  # rad/N: about the finger compliance along the grasp line over its lever
     released = False
+    support = plant.object_pose()
+    target_n = g.squeeze_force_n if g.squeeze_force_n is not None else ctrl.force_target_n
     for i_sq in range(g.max_squeeze_steps):
         forces = pad_forces()
-        errors = [ctrl.force_target_n - f for f in forces]
+        if released:
+            fault = _fault(plant, support, config.drop_distance_m)
+            if fault:
+                return f"{fault} (during the blind grasp)"
+        errors = [target_n - f for f in forces]
         if released and all(abs(e) < g.squeeze_tolerance_n for e in errors):
             return ""
         for i in range(2):
@@ -227,7 +234,7 @@ def blind_grasp(plant: Plant, config: RunConfig, a0: float) -> str:
             q[2 * i + 1] = a0 - q[2 * i]
         plant.command(q)
         plant.advance(config.plant.motion_time_s)
-        if not released and min(forces) > 0.5 * ctrl.force_target_n:
+        if not released and min(forces) > 0.5 * target_n:
             plant.release_object()
             released = True
             plant.advance(g.settle_s)
@@ -295,6 +302,9 @@ def run(config: RunConfig, sink=None, progress=None) -> RunSummary:
             seg_reason = ITERATION_LIMIT
         if cmd.record.termination.startswith(("contact lost", "degenerate")):
             stop_run = True
+            plant.advance(0.2)  # was the object let go? (truth, for the run's reason only)
+            fault = _fault(plant, start_pose, config.drop_distance_m)
+            seg_reason = f"{fault} ({cmd.record.termination})" if fault else seg_reason
         summaries.append(_segment_summary(seg_index, seg, steps, seg_reason, plant, state, start_pose))
         if stop_run:
             reason = seg_reason
