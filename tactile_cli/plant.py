@@ -51,6 +51,7 @@ class PlantParams:
     friction: float = 1.0
     gravity_m_s2: tuple[float, float] = (0.0, -9.81)
     solver_iterations: int = 30
+    sensor_frame_steps: int = 5  # the tactile frame integrates the contact over its last steps
 
     def __post_init__(self) -> None:
         if not (self.dt_s > 0 and self.motion_time_s >= self.dt_s and self.ramp_time_s >= 0):
@@ -189,6 +190,7 @@ class Plant:
         self._cmd_to = q_open.copy()
         self._cmd_t = 0.0
         self._ramp_s = params.ramp_time_s
+        self._frame: tuple[list, list] = ([], [])
 
     def _make_object(self, spec: ObjectSpec, pose):
         if spec.kind == "circle":
@@ -233,7 +235,9 @@ class Plant:
         step = self.space.step
         q_from, q_to = self._cmd_from, self._cmd_to
         ramp = self._ramp_s
-        for _ in range(n):
+        frame_from = n - min(self.params.sensor_frame_steps, n)
+        self._frame = ([], [])
+        for i in range(n):
             if self._cmd_t < ramp:
                 self._cmd_t += dt
                 x = min(1.0, self._cmd_t / ramp)
@@ -242,6 +246,9 @@ class Plant:
                 f1.drive(q[0], q[1])
                 f2.drive(q[2], q[3])
             step(dt)
+            if i >= frame_from:
+                for pad in (0, 1):
+                    self._frame[pad].append(self.pad_contacts(pad))
         self._steps += n
         self.time_ns += int(round(n * dt * 1e9))
 
@@ -297,10 +304,16 @@ class Plant:
         pts, _, _ = pad_profile(g, s)
         return float(s[np.argmin(np.hypot(pts[:, 0] - x_l, pts[:, 1] - y_l))])
 
+    def frame_contacts(self, pad: int):
+        """The contacts a tactile frame sees: (s, force) averaged over the frame's last steps."""
+        samples = self._frame[pad] if self._frame[pad] else [self.pad_contacts(pad)]
+        n = len(samples)
+        return [(s, f / n) for sample in samples for s, f, _ in sample]
+
     def measure(self) -> Measurement:
         """Joint encoders and both distal tactile frames (noise from the plant's generator)."""
-        t1 = self.sensor.counts(self.layout, [(s, f) for s, f, _ in self.pad_contacts(0)], self.rng)
-        t2 = self.sensor.counts(self.layout, [(s, f) for s, f, _ in self.pad_contacts(1)], self.rng)
+        t1 = self.sensor.counts(self.layout, self.frame_contacts(0), self.rng)
+        t2 = self.sensor.counts(self.layout, self.frame_contacts(1), self.rng)
         return Measurement(self.time_ns, self.joints(), t1, t2)
 
     # --- ground truth (evaluation only) -------------------------------------------------

@@ -141,6 +141,7 @@ class RunSummary:
     segments: tuple[SegmentSummary, ...]
     sim_time_s: float
     wall_s: dict = field(default_factory=dict)
+    physics_steps: int = 0
 
 
 class NullSink:
@@ -254,7 +255,7 @@ def run(config: RunConfig, sink=None, progress=None) -> RunSummary:
     failure = blind_grasp(plant, config, a0)
     wall["grasp"] = time.perf_counter() - t0
     if failure:
-        return RunSummary(config.spec.name, config.seed, False, failure, 0, (), plant.time_ns * 1e-9, wall)
+        return RunSummary(config.spec.name, config.seed, False, failure, 0, (), plant.time_ns * 1e-9, wall, plant.steps)
 
     state = ControllerState()
     start_pose = plant.object_pose()
@@ -312,7 +313,7 @@ def run(config: RunConfig, sink=None, progress=None) -> RunSummary:
         plant.advance()  # the hand holds still for one motion time between segments
     total = sum(s.iterations for s in summaries)
     return RunSummary(config.spec.name, config.seed, not stop_run, reason, total, tuple(summaries),
-                      plant.time_ns * 1e-9, wall)
+                      plant.time_ns * 1e-9, wall, plant.steps)
 
 
 def _fault(plant: Plant, start_pose, drop_distance_m: float) -> str:
