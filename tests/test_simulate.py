@@ -137,7 +137,7 @@ def test_dropped_object_ends_the_run_with_a_complete_recording(tmp_path):
     rec = read_recording(tmp_path / "drop.mcap")
     assert rec.complete
     assert rec.metadata["tactile.status"]["reason"].startswith(DROPPED)
-    assert rec.steps[-1].termination.startswith("contact lost")
+    assert summary.segments[-1].termination.startswith(DROPPED)
     assert len(rec.steps) == len(rec.measurements) == summary.iterations
 
 
