@@ -99,8 +99,8 @@ def cli() -> None:
 
 
 @cli.command()
-@click.option("--object", "object_name", default="ellipse", show_default=True,
-              help="circle, ellipse, rounded-rectangle, or a JSON file of outline points [mm]")
+@click.option("--object", "object_name", default=None,
+              help="circle, ellipse (default), rounded-rectangle, or a JSON file of outline points [mm]")
 @click.option("--size", default=None, help="WIDTHxHEIGHT [mm], width across the fingers (e.g. 30x42)")
 @click.option("--mass-g", type=float, default=None, help="object mass [g] (default 30)")
 @click.option("--corner-radius-mm", type=float, default=None, help="corner radius of the rounded rectangle [mm]")
@@ -127,6 +127,7 @@ def simulate(object_name, size, mass_g, corner_radius_mm, protocol, gravity, max
     Example:
       tactile simulate --object ellipse --size 30x42 --seed 1 -o ellipse.mcap
     """
+    from .objects import ObjectFileError
     from .runner import build_config, simulate as run_simulation
 
     config = _toml(config_file) if config_file else {}
@@ -139,6 +140,8 @@ def simulate(object_name, size, mass_g, corner_radius_mm, protocol, gravity, max
             protocol=pick(protocol, "protocol"), controller=params, gravity=pick(gravity, "gravity", True),
             max_iterations=pick(max_iterations, "max_iterations"), seed=pick(seed, "seed", 0),
         )
+    except ObjectFileError as exc:
+        raise DataError(str(exc)) from None
     except ValueError as exc:
         raise click.UsageError(str(exc)) from None
     out = output_path(output, f"{run_config.spec.name}.mcap", force)

@@ -31,6 +31,10 @@ class ObjectError(ValueError):
     """An object specification is invalid; the message says what and where."""
 
 
+class ObjectFileError(ObjectError):
+    """An object file exists but its content is not a usable outline (bad data)."""
+
+
 @dataclass(frozen=True)
 class ObjectSpec:
     """One object: its kind, size (m), mass (kg) and, for a polygon, its vertices (m)."""
@@ -179,13 +183,16 @@ def make_object(name: str, size: str | None = None, mass_g: float | None = None,
         try:
             data = json.loads(path.read_text())
         except (OSError, UnicodeDecodeError, json.JSONDecodeError) as exc:
-            raise ObjectError(f"{name}: not a JSON object file ({exc})") from None
+            raise ObjectFileError(f"{name}: not a JSON object file ({exc})") from None
         pts = data.get("points") if isinstance(data, dict) else data
         try:
             verts = np.asarray(pts, dtype=float) * 1e-3
         except (TypeError, ValueError):
-            raise ObjectError(f"{name}: 'points' must be a list of [x, y] in mm") from None
-        v = validate_polygon(verts, name)
+            raise ObjectFileError(f"{name}: 'points' must be a list of [x, y] in mm") from None
+        try:
+            v = validate_polygon(verts, name)
+        except ObjectError as exc:
+            raise ObjectFileError(str(exc)) from None
         w, h = float(np.ptp(v[:, 0])), float(np.ptp(v[:, 1]))
         mass = (mass_g if mass_g is not None else DEFAULTS["polygon"][1] * 1e3) * 1e-3
         return ObjectSpec("polygon", w, h, mass, 0.0, tuple(map(tuple, v.tolist())), str(name))

@@ -1,0 +1,124 @@
+"""Bad input and faults of `tactile simulate`: one clear line, the right exit status, nothing lost."""
+
+import json
+import os
+import signal
+import subprocess
+import sys
+import time
+
+import pytest
+from click.testing import CliRunner
+
+from tactile_cli.cli import cli
+from tactile_cli.recording import read_recording
+
+
+def invoke(*args):
+    return CliRunner().invoke(cli, ["simulate", "--quiet", *args])
+
+
+def one_error_line(result):
+    lines = [line for line in result.output.splitlines() if line.strip()]
+    assert "Traceback" not in result.output
+    return lines[-1]
+
+
+@pytest.mark.parametrize("points, text", [
+    ([[0, 0], [10, 0]], "at least 3 points"),
+    ([[0, 0], [10, 10], [10, 0], [0, 10]], "self-intersecting"),
+    ([[0, 0], [20, 0], [5, 5], [0, 20]], "not convex"),
+    ("nonsense", "list of [x, y]"),
+])
+def test_bad_object_files_are_bad_data(tmp_path, points, text):
+    f = tmp_path / "shape.json"
+    f.write_text(json.dumps({"points": points}))
+    result = invoke("--object", str(f), "-o", str(tmp_path / "x.mcap"))
+    assert result.exit_code == 1, result.output
+    assert text in one_error_line(result) and "shape.json" in result.output
+    assert not (tmp_path / "x.mcap").exists()
+
+
+def test_object_file_that_is_not_json(tmp_path):
+    f = tmp_path / "shape.json"
+    f.write_text("{{{")
+    result = invoke("--object", str(f), "-o", str(tmp_path / "x.mcap"))
+    assert result.exit_code == 1 and "not a JSON object file" in result.output
+
+
+@pytest.mark.parametrize("args, text", [
+    (["--force-n", "-1"], "force_target_n"),
+    (["--mu", "0"], "mu"),
+    (["--lambda-mm-per-n", "0"], "lambda"),
+    (["--window", "1"], "window"),
+    (["--dgamma-deg", "0"], "dgamma"),
+    (["--protocol", "+5c,-95"], "beyond"),
+    (["--protocol", "left"], "protocol"),
+    (["--object", "missing.json"], "does not exist"),
+    (["--config", "missing.toml"], "no such file"),
+])
+def test_bad_parameters_are_usage_errors(tmp_path, args, text):
+    result = invoke(*args, "-o", str(tmp_path / "x.mcap"))
+    assert result.exit_code == 2, result.output
+    assert text in result.output and "Traceback" not in result.output
+    assert not (tmp_path / "x.mcap").exists()
+
+
+def test_config_file_sets_parameters(tmp_path):
+    cfg = tmp_path / "run.toml"
+    cfg.write_text('object = "circle"\nprotocol = "+1c,0"\nforce_n = 3.5\nseed = 2\n')
+    out = tmp_path / "c.mcap"
+    result = CliRunner().invoke(cli, ["simulate", "-q", "--config", str(cfg), "-o", str(out)])
+    assert result.exit_code == 0, result.output
+    run = read_recording(out).metadata["tactile.run"]
+    assert run["object"] == "circle" and run["seed"] == "2" and float(run["controller.force_target_n"]) == 3.5
+
+
+def test_unwritable_output_folder(tmp_path):
+    if os.geteuid() == 0:
+        pytest.skip("root can write anywhere")
+    d = tmp_path / "ro"
+    d.mkdir()
+    d.chmod(0o500)
+    result = invoke("-o", str(d / "x.mcap"))
+    assert result.exit_code == 2 and "not writable" in result.output
+
+
+def test_sigint_finishes_the_recording_and_exits_130(tmp_path):
+    out = tmp_path / "long.mcap"
+    # a slow turn: thousands of iterations, so the run is still going when interrupted
+    cmd = [sys.executable, "-m", "tactile_cli", "simulate", "--object", "circle", "--dgamma-deg", "0.01",
+           "--protocol", "+5c,-5c,+5,0", "--max-iterations", "2000", "-o", str(out)]
+    proc = subprocess.Popen(cmd, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    deadline = time.time() + 60
+    part = tmp_path / ".long.mcap.part"
+    while time.time() < deadline and not part.exists():
+        time.sleep(0.05)
+    time.sleep(1.0)
+    proc.send_signal(signal.SIGINT)
+    _, err = proc.communicate(timeout=60)
+    assert proc.returncode == 130, err
+    assert "interrupted" in err and "Traceback" not in err
+    rec = read_recording(out)
+    assert rec.metadata["tactile.status"]["complete"] == "false"
+    assert rec.metadata["tactile.status"]["reason"] == "interrupted"
+    assert len(rec.steps) > 10 and len(rec.measurements) >= len(rec.steps) - 1
+
+
+def test_diverged_physics_ends_the_run_with_that_reason(tmp_path, monkeypatch):
+    from tactile_cli import plant as plant_module
+    from tactile_cli.objects import make_object
+    from tactile_cli.runner import DIVERGED, RunConfig, parse_protocol, simulate
+
+    calls = {"n": 0}
+
+    def finite(self):
+        calls["n"] += 1
+        return calls["n"] < 5
+
+    monkeypatch.setattr(plant_module.Plant, "finite", finite)
+    summary = simulate(RunConfig(make_object("circle"), protocol=parse_protocol("+5c")), tmp_path / "d.mcap")
+    assert summary.reason == DIVERGED and not summary.complete
+    rec = read_recording(tmp_path / "d.mcap")
+    assert rec.complete and rec.metadata["tactile.status"]["reason"] == DIVERGED
+    assert 1 <= len(rec.steps) < 5
