@@ -65,6 +65,7 @@ class ControllerState:
     s_m: np.ndarray | None = None  # contact s of the previous measurement
     p_w: np.ndarray | None = None  # contact points of the previous measurement
     p1_o: np.ndarray | None = None  # previous mapped point of f1
+    p1_o_before: np.ndarray | None = None  # the one before it
     windows: tuple[np.ndarray, np.ndarray] = (np.zeros((0, 2)), np.zeros((0, 2)))
     normal_windows: tuple[np.ndarray, np.ndarray] = (np.zeros((0, 2)), np.zeros((0, 2)))  # rows (s, phi)
     segment: int = -1
@@ -222,7 +223,12 @@ def observe(state: ControllerState, meas: Measurement, params: ControllerParams,
     else:
         rolled = np.abs(s - initial.s_m)  # L_i,k = |s_i,k - s_i,0| (not a path length)
         first = k <= 1 or state.p1_o is None
-        predicted = _rot(-gamma, p_link[0] - initial.p_w[0]) if first else None
+        if first:  # predict with the measured displacement (both roots are L1 from the origin)
+            predicted = _rot(-gamma, p_link[0] - initial.p_w[0])
+        elif state.p1_o_before is not None:  # extrapolate the mapped history: the roots are mirror images
+            predicted = 2.0 * state.p1_o - state.p1_o_before
+        else:
+            predicted = None
         mapped = map_contacts_to_object(d_link, theta_link, gamma, float(rolled[0]), float(rolled[1]), initial.p2_o,
                                         None if first else state.p1_o, predicted)
         mapped_p1, mapped_p2, flagged, residual = mapped.p1_o, mapped.p2_o, mapped.flagged, mapped.residual_m
@@ -239,7 +245,7 @@ def observe(state: ControllerState, meas: Measurement, params: ControllerParams,
                       np.stack([mapped_p1, mapped_p2]), bool(flagged), float(residual), windows, normal_windows,
                       initial)
     new_state = replace(state, k=k + 1, initial=initial, gamma_rad=gamma, joints_rad=q_link, s_m=s, p_w=p_link,
-                        p1_o=mapped_p1, windows=windows, normal_windows=normal_windows)
+                        p1_o=mapped_p1, p1_o_before=state.p1_o, windows=windows, normal_windows=normal_windows)
     return new_state, obs
 
 
@@ -252,7 +258,8 @@ def fit_fingers(obs: Observation, params: ControllerParams, method: str | None =
         if method == "rolling":
             fit = fit_normal_rate(obs.normal_windows[i], i, obs.p_mapped_o[i], normal_o)
         else:
-            fit = fit_circle(obs.windows[i], method, contact_m=obs.p_mapped_o[i], normal=normal_o)
+            # contact_std_m=None: the contact is the newest (noisy) mapped point; count its error
+            fit = fit_circle(obs.windows[i], method, contact_m=obs.p_mapped_o[i], normal=normal_o, contact_std_m=None)
         r, why = usable_radius(fit, params, normal_o, obs.p_mapped_o[i])
         out.append((fit, r, why))
     return out

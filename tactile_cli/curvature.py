@@ -35,6 +35,9 @@ Fits (E8: algebraic Hyper fit, then geometric refinement; the fit reports its qu
 No fit raises for bad data: it returns a falsy :class:`CircleFit` with a ``reason``
 ("too few points", "non-finite points", "duplicate points", "did not converge", ...).
 Only programming errors (unknown method, arrays of the wrong shape) raise ``ValueError``.
+``ok`` means the computation succeeded; :func:`is_usable` says whether the fit's own
+quality figures (curvature uncertainty, residuals against the radius) make its radius
+usable -- on a few degrees of arc at realistic noise they usually do not.
 
 References
 ----------
@@ -59,6 +62,7 @@ __all__ = [
     "fit_geometric",
     "fit_hyper",
     "fit_tangent",
+    "is_usable",
     "map_contacts_to_object",
     "push_window",
 ]
@@ -201,7 +205,7 @@ class _Prepared:
         self.m = m      # scaled central moments (Mxx, Mxy, Myy, Mxz, Myz, Mzz)
 
     def first_point(self):
-        """Direction (scaled coordinates) of the first point from the centroid."""
+        """Direction of the first point from the centroid (not normalised)."""
         return float(self.v[1, 0]), float(self.v[2, 0])
 
 
@@ -213,6 +217,9 @@ def _prepare(points_m, method: str):
         return _failure(method, "too few points", n)
     c = _mean_weights(n).dot(pts)
     cx, cy = c.tolist()
+    if not (math.isfinite(cx) and math.isfinite(cy)):
+        return _failure(method, "non-finite points" if not np.isfinite(pts).all()
+                        else "coordinates too large", n)
     v = np.empty((4, n))
     v[0] = 1.0
     np.subtract(pts.T, c[:, None], out=v[1:3])
@@ -223,9 +230,7 @@ def _prepare(points_m, method: str):
     sxx, sxy, sxz = g[0]
     syy, syz = g[1][1], g[1][2]
     szz = g[2][2]
-    if not (math.isfinite(szz) and math.isfinite(cx) and math.isfinite(cy)):
-        if not np.isfinite(pts).all():
-            return _failure(method, "non-finite points", n)
+    if not math.isfinite(szz):
         return _failure(method, "coordinates too large", n)
     s2 = (sxx + syy) / n
     s = math.sqrt(s2)
@@ -549,6 +554,7 @@ def fit_geometric(points_m: np.ndarray, initial: CircleFit | None = None,
         curve = _hyper_curve(prep)
         if curve is None:
             return _failure(method, "duplicate points", prep.n)
+    # E8: algebraic (Hyper) start, then the geometric (orthogonal-distance) refinement
     a, n, k = curve
     v = prep.v
     h = _gram(v, _row_matrix(a, n, k, s, True))
@@ -599,7 +605,7 @@ def fit_geometric(points_m: np.ndarray, initial: CircleFit | None = None,
 
 
 def fit_tangent(points_m: np.ndarray, contact_m: np.ndarray, normal: np.ndarray,
-                max_iterations: int = 20) -> CircleFit:
+                max_iterations: int = 20, contact_std_m: float | None = 0.0) -> CircleFit:
     """Curvature of the circle tangent to the fingertip at the current contact.
 
     The circle passes through ``contact_m`` with its centre on ``contact + t * normal``:
@@ -619,6 +625,13 @@ def fit_tangent(points_m: np.ndarray, contact_m: np.ndarray, normal: np.ndarray,
         Normal at the contact (normalised here), e.g. the pad's inward normal.
     max_iterations : int
         Maximum Gauss-Newton iterations.
+    contact_std_m : float or None
+        1-sigma uncertainty of the contact per axis (m), added to ``curvature_std_per_m``
+        through the curvature's sensitivity to a shift of the contact (the circle is forced
+        through it, so its error moves the curvature: on a few degrees of arc a contact off
+        by the data noise changes the curvature by tens of percent). 0 (default): the
+        contact is exact. None: the contact is a measured point like the others; its
+        uncertainty is taken as the residual RMS.
 
     Returns
     -------
@@ -638,13 +651,15 @@ def fit_tangent(points_m: np.ndarray, contact_m: np.ndarray, normal: np.ndarray,
     if not (math.isfinite(cx) and math.isfinite(cy) and math.isfinite(nn) and nn > 0.0):
         return _failure(method, "non-finite contact or normal", npts)
     nx, ny = nx / nn, ny / nn
+    mx, my = _mean_weights(npts).dot(pts).tolist()
+    if not (math.isfinite(mx) and math.isfinite(my)):
+        return _failure(method, "non-finite points" if not np.isfinite(pts).all()
+                        else "coordinates too large", npts)
     # rows w.n, w.t of the points relative to the contact
     wn, wt = np.array(((nx, ny), (-ny, nx))).dot((pts - contact).T)
     ww = wn * wn + wt * wt
     mww = float(_mean_weights(npts).dot(ww))
     if not math.isfinite(mww):
-        if not np.isfinite(pts).all():
-            return _failure(method, "non-finite points", npts)
         return _failure(method, "coordinates too large", npts)
     s = math.sqrt(mww)
     if s == 0.0 or s <= _DUPLICATE_REL * max(abs(cx), abs(cy)):
@@ -659,9 +674,9 @@ def fit_tangent(points_m: np.ndarray, contact_m: np.ndarray, normal: np.ndarray,
         root = np.sqrt(np.abs(kk * g + 1.0))
         d = g / (1.0 + root)
         jac = (ww - d * d) / (root + root)
-        return d, jac, float(d.dot(d))
+        return d, jac, float(d.dot(d)), root
 
-    d, jac, cost = evaluate(k)
+    d, jac, cost, root = evaluate(k)
     jj = float(jac.dot(jac))
     converged = cost <= tiny
     it = 0
@@ -675,7 +690,7 @@ def fit_tangent(points_m: np.ndarray, contact_m: np.ndarray, normal: np.ndarray,
             converged = True
             break
         for _ in range(30):                        # halve the step until it descends
-            d_new, jac_new, cost_new = evaluate(k + step)
+            d_new, jac_new, cost_new, root_new = evaluate(k + step)
             if cost_new <= cost:
                 break
             step *= 0.5
@@ -683,14 +698,26 @@ def fit_tangent(points_m: np.ndarray, contact_m: np.ndarray, normal: np.ndarray,
             converged = True                       # no descent at rounding level
             break
         k += step
-        d, jac, cost = d_new, jac_new, cost_new
+        d, jac, cost, root = d_new, jac_new, cost_new, root_new
         jj = float(jac.dot(jac))
         converged = cost <= tiny
     if not converged or not math.isfinite(k) or not math.isfinite(cost):
         return _failure(method, "did not converge", npts)
     if abs(k) * s < _ZERO_CURVATURE_SCALED:
         k = 0.0
-    std = math.sqrt(cost / (npts - 1) / jj) if jj > 0.0 else math.inf
+    if jj > 0.0:
+        var_k = cost / (npts - 1) / jj
+        if contact_std_m != 0.0:
+            sc = math.sqrt(cost / (npts - 1)) if contact_std_m is None else float(contact_std_m)
+            # dk/d(contact shift) = -sum(J_k J_shift) / sum(J_k^2), with the derivatives
+            # of d for a shift along n, (1 - k w.n)/r, and along t, -k (w.t)/r
+            jr = jac / root
+            dk_n = float(jr.dot(1.0 - k * wn)) / jj
+            dk_t = k * float(jr.dot(wt)) / jj
+            var_k += (dk_n * dk_n + dk_t * dk_t) * sc * sc
+        std = math.sqrt(var_k)
+    else:
+        std = math.inf
     if k != 0.0:
         # angle at the centre from the contact: atan2(-k w.t, 1 - k w.n), up to a sign
         ang = np.arctan2(wt, (1.0 / k - wn) if k > 0.0 else (wn - 1.0 / k)).tolist()
@@ -702,8 +729,12 @@ def fit_tangent(points_m: np.ndarray, contact_m: np.ndarray, normal: np.ndarray,
 
 
 def fit_circle(points_m: np.ndarray, method: str, contact_m: np.ndarray | None = None,
-               normal: np.ndarray | None = None) -> CircleFit:
+               normal: np.ndarray | None = None,
+               contact_std_m: float | None = 0.0) -> CircleFit:
     """Dispatch to :func:`fit_hyper`, :func:`fit_geometric` or :func:`fit_tangent`.
+
+    ``contact_std_m`` is passed to :func:`fit_tangent` (use None when the contact is the
+    newest measured point of the window); the free fits ignore it.
 
     Raises
     ------
@@ -718,8 +749,42 @@ def fit_circle(points_m: np.ndarray, method: str, contact_m: np.ndarray | None =
     if method == "tangent":
         if contact_m is None or normal is None:
             raise ValueError('method "tangent" needs contact_m and normal')
-        return fit_tangent(points_m, contact_m, normal)
+        return fit_tangent(points_m, contact_m, normal, contact_std_m=contact_std_m)
     raise ValueError(f"unknown fit method {method!r}; expected one of {FIT_METHODS}")
+
+
+def is_usable(fit: CircleFit, min_sigmas: float = 6.0, max_rms_curvature: float = 0.1) -> bool:
+    """Whether a fit's own quality figures say its radius is determined by the data.
+
+    ``ok`` only says the computation succeeded. A caller that needs a radius (E8: else
+    fall back to the virtual circumference) should also require
+
+    * ``|curvature| >= min_sigmas * curvature_std_per_m``: the curvature is well clear of
+      zero (false for straight edges, k ~ 0, and for short arcs at high noise). The margin
+      is large because accepting only the fits whose curvature came out large selects
+      over-estimates when the data barely determine it: on the benchmark's arcs
+      (``python -m tactile_cli.bench fit``) 4 sigmas still let 3 % of the 20 deg / 0.5 mm
+      free fits through with the radius off by more than 50 %, 6 sigmas none;
+    * ``rms_m * |curvature| <= max_rms_curvature``: the residuals are small against the
+      radius, where the uncertainty (a linearisation) is valid. On a few degrees of arc at
+      high noise a free fit can return a circle about the size of the noise cloud, with a
+      small linearised uncertainty; this test rejects it.
+
+    Parameters
+    ----------
+    fit : CircleFit
+    min_sigmas : float
+        Smallest accepted ``|curvature| / curvature_std``.
+    max_rms_curvature : float
+        Largest accepted ``rms * |curvature|`` (rms / radius).
+
+    Returns
+    -------
+    bool
+    """
+    k = abs(fit.curvature_per_m)
+    return bool(fit.ok and k >= min_sigmas * fit.curvature_std_per_m
+                and fit.rms_m * k <= max_rms_curvature)
 
 
 # --------------------------------------------------------------------------------------
@@ -748,6 +813,7 @@ def push_window(window_m: np.ndarray, point_m: np.ndarray, size: int) -> np.ndar
     """
     if size < 1:
         raise ValueError(f"window size must be >= 1, got {size}")
+    # E7: a sliding window of the last `size` mapped points (m = 30 in the paper's runs)
     win = np.asarray(window_m, dtype=float).reshape(-1, 2)
     keep = min(win.shape[0], size - 1)
     out = np.empty((keep + 1, 2))
@@ -798,16 +864,27 @@ def map_contacts_to_object(d_m: float, theta_rad: float, gamma_rad: float,
     intersection of circle(0, L1) and circle(c, L2) with ``c = P2_0^o - D``, and
     ``P2^o = P1^o + D``.
 
-    Root choice: the root nearest ``previous_p1_o``; when that is None or equidistant
-    from both roots (e.g. the origin, at k = 1), the root nearest ``predicted_p1_o``;
-    with neither, the root to the left of the directed line of centres 0 -> c (both
-    roots are at distance L1 from the origin, so "nearest the origin" cannot decide).
+    Root choice (continuity): the two roots are mirror images across the line of
+    centres. The root nearest ``predicted_p1_o`` is returned when it is given (e.g. the
+    linear extrapolation ``2 p[k-1] - p[k-2]`` of the mapped points, or the previous point
+    plus the measured displacement at k = 1); else the root nearest ``previous_p1_o``;
+    a reference equidistant from both roots (e.g. the origin, the previous point at k = 1)
+    is skipped; with no usable reference the root to the left of the directed line of
+    centres 0 -> c is returned (both roots are at distance L1 from the origin, so "nearest
+    the origin" cannot decide). The prediction is preferred because the roots separate
+    only at second order in the rolled distance (third order for a centrally symmetric
+    object between parallel jaws, where the circles are nearly tangent): the previous point
+    alone picks the mirror root in a few percent of synthetic rolling sequences, when the
+    contacts roll back through their start points, or where the truth crosses the line of
+    centres; an extrapolated prediction removes most of these. Where the two roots are
+    within ``2 h`` of each other either choice is within ``2 h`` of the truth.
+
     ``L1 == 0`` gives the origin (its gap to circle 2 is reported in ``residual_m`` and
-    flagged when non-zero, but not split). When the circles do not meet, the point on
-    the line of centres minimising ``(|p| - L1)^2 + (|p - c| - L2)^2`` is used (the gap
-    is split equally) and ``flagged`` is set; coincident centres pick the point of
-    radius ``(L1 + L2)/2`` along the previous (else predicted, else +x) direction,
-    flagged. Never raises; finite inputs give finite outputs.
+    flagged when non-zero, but not split). When the circles do not meet (noise), the point
+    on the line of centres minimising ``(|p| - L1)^2 + (|p - c| - L2)^2`` is used (the gap
+    is split equally) and ``flagged`` is set. Coincident centres pick the point of radius
+    ``(L1 + L2)/2`` along the predicted (else previous, else +x) direction, flagged.
+    Never raises for finite inputs; finite inputs give finite outputs.
 
     Parameters
     ----------
@@ -824,7 +901,7 @@ def map_contacts_to_object(d_m: float, theta_rad: float, gamma_rad: float,
     previous_p1_o : array_like or None
         Previous mapped P1^o (m), for continuity.
     predicted_p1_o : array_like or None
-        Predicted P1^o (m), e.g. from the measured displacement at k = 1.
+        Predicted P1^o (m); preferred over ``previous_p1_o`` for the root choice.
 
     Returns
     -------
@@ -847,9 +924,9 @@ def map_contacts_to_object(d_m: float, theta_rad: float, gamma_rad: float,
 
     if l1 == 0.0:
         gap = abs(e - l2)
-        return result(0.0, 0.0, gap > tol, gap)
+        return result(0.0, 0.0, gap > tol, gap if gap > tol else 0.0)
     if e <= 1e-15 * scale:
-        ref = _unit_or_none(previous_p1_o) or _unit_or_none(predicted_p1_o) or (1.0, 0.0)
+        ref = _unit_or_none(predicted_p1_o) or _unit_or_none(previous_p1_o) or (1.0, 0.0)
         r = 0.5 * (l1 + l2)
         return result(r * ref[0], r * ref[1], True, abs(l1 - l2))
     ux, uy = cx / e, cy / e
@@ -865,7 +942,7 @@ def map_contacts_to_object(d_m: float, theta_rad: float, gamma_rad: float,
     h = math.sqrt(max(l1 * l1 - along * along, 0.0))
     rx, ry = along * ux - h * uy, along * uy + h * ux       # left of 0 -> c
     sx, sy = along * ux + h * uy, along * uy - h * ux       # right
-    for ref in (previous_p1_o, predicted_p1_o):
+    for ref in (predicted_p1_o, previous_p1_o):
         if ref is None:
             continue
         qx, qy = np.asarray(ref, dtype=float).reshape(2).tolist()

@@ -1,0 +1,1 @@
+"""Benchmarks, run as ``python -m tactile_cli.bench NAME [args]``."""

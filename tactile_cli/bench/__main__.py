@@ -1,0 +1,35 @@
+"""Run one benchmark: ``python -m tactile_cli.bench NAME [args]``.
+
+Each benchmark is a module exposing ``main(argv: list[str]) -> int``; add new ones to
+:data:`BENCHMARKS`.
+"""
+
+from __future__ import annotations
+
+import importlib
+import sys
+
+BENCHMARKS = {
+    "fit": "tactile_cli.bench.fit",
+    "sim": "tactile_cli.bench.sim",
+    "offline": "tactile_cli.bench.offline",
+}
+
+
+def main(argv: list[str] | None = None) -> int:
+    """Dispatch ``argv[0]`` to its benchmark module with the remaining arguments."""
+    argv = sys.argv[1:] if argv is None else list(argv)
+    if not argv or argv[0] in ("-h", "--help"):
+        print("usage: python -m tactile_cli.bench NAME [args]\n\nbenchmarks: "
+              + ", ".join(sorted(BENCHMARKS)))
+        return 0 if argv else 2
+    name, rest = argv[0], argv[1:]
+    if name not in BENCHMARKS:
+        print(f"unknown benchmark {name!r}; choose from: {', '.join(sorted(BENCHMARKS))}",
+              file=sys.stderr)
+        return 2
+    return importlib.import_module(BENCHMARKS[name]).main(rest)
+
+
+if __name__ == "__main__":
+    sys.exit(main())
