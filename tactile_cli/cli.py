@@ -196,5 +196,15 @@ def format_summary(summary, path) -> str:
     return "\n".join(lines)
 
 
+def _register() -> None:
+    from .fitcmd import fit, report
+
+    cli.add_command(fit)
+    cli.add_command(report)
+
+
+_register()
+
+
 def main() -> None:
     cli(prog_name="tactile")
