@@ -198,9 +198,11 @@ def format_summary(summary, path) -> str:
 
 def _register() -> None:
     from .fitcmd import fit, report
+    from .replaycmd import replay
 
     cli.add_command(fit)
     cli.add_command(report)
+    cli.add_command(replay)
 
 
 _register()

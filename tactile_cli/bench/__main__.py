@@ -13,6 +13,7 @@ BENCHMARKS = {
     "fit": "tactile_cli.bench.fit",
     "sim": "tactile_cli.bench.sim",
     "offline": "tactile_cli.bench.offline",
+    "claim": "tactile_cli.bench.claim",
 }
 
 

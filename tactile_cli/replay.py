@@ -1,0 +1,633 @@
+"""Rerun views of a recording: the hand, the object, the contacts, the fits, the pads.
+
+The only module of the project that imports ``rerun`` (rerun-sdk 0.41). Everything shown
+comes from a recording (:class:`tactile_cli.recording.Recording`), never from the
+simulator; :func:`log_recording` is the one logging function, fed by data.
+
+Timelines: ``iteration`` (sequence: the controller's iteration k of ``/manipulation/step``,
+or the sample index when a recording has no steps) and ``sim_time`` (duration: the sample
+stamp). Every per-iteration entity gets one row per sample on both (empty rows clear
+what is not there, e.g. circles); the text logs and the true radius are sparse.
+
+Entity paths (units m, N, mm for radii, degrees for angles in the plots):
+
+=============================  ===============================================================
+``world``                      static ``Transform3D`` mirroring y: rerun's 2D views draw y down
+                               (rerun issue #1387), W has y up; the data below stay in W
+``world/axes``                 static x_W, y_W arrows (10 mm) at the f1 proximal joint
+``world/hand/f{1,2}/links``    base -> distal joint -> link tip, FK of the recorded joints
+``world/hand/f{1,2}/pad``      distal pad surface, ``pad_point_w`` over s in [0, pad length]
+``world/object/outline``       true outline at ``/truth/object_pose`` (absent without truth)
+``world/contacts/current``     P_i,k (measured contact points)
+``world/contacts/trace``       P_i,0 ... P_i,k per finger (line strips of past contacts)
+``world/targets/p_star``       P_i*
+``world/targets/p_next``       P_i,k+1
+``world/forces``               pad force on the object, along the inward normal, 2 mm per N
+``world/circles``              fitted circles mapped into W (centre_w, radius)
+``object``                     static mirror of y, as ``world``
+``object/axes``                static x_O, y_O arrows at P_1,0
+``object/truth_outline``       static true outline in O (aligned at the true first contact)
+``object/mapped/f{1,2}``       P_i,j^o for j <= k (history) ; ``object/mapped/current``: P_i,k^o
+``object/circles``             C_i^o: fitted circles in O (grey when the fit was rejected)
+``pads/f{1,2}``                13 x 6 tensor of texel forces, N (``[y, x]``, row 0 at the tip);
+                               one ``rr.log`` per frame (a Tensor column cannot be batched)
+``series/force/*``             ``F_k``, ``F_d``, ``f1``, ``f2`` (N)
+``series/gamma/*``             ``estimated`` gamma_k, ``target`` gamma_d, ``true`` (truth theta
+                               minus its first value), ``paper`` Eq. (2) (hidden), degrees
+``series/radius/*``            ``f1``, ``f2`` fitted radius used (mm, NaN = none);
+                               ``true_f1``, ``true_f2`` true local radius (points, mm)
+``series/mode/*``              ``segment``, ``use_curvatures``, ``stage``
+``events/segments``            a text log entry at each segment start and end
+``events/notes``               the controller's notes (fallbacks), DEBUG level
+``info``                       static markdown summary of the run
+=============================  ===============================================================
+
+Circles: with ``fit_result`` None they are those the controller recorded online
+(``StepRecord.fits``: ``center_w_m`` for used fits, ``center_o_m`` for every successful fit);
+with an offline :class:`tactile_cli.analysis.FitResult` they are the offline fits, on the
+same paths (``world/circles``, ``object/circles``, ``series/radius/f1|f2``), labelled with
+the method, and ``info`` says which. A recording without steps (a real hand) shows the hand
+and the pads, and with a ``fit_result`` also the offline contacts, mapped points and gamma.
+"""
+
+from __future__ import annotations
+
+import json
+import math
+import os
+import pathlib
+import shutil
+import sys
+import uuid
+from dataclasses import dataclass
+
+import numpy as np
+import rerun as rr
+import rerun.blueprint as rrb
+
+from .analysis import hand_from_metadata, params_from_metadata
+from .controller import REACHED
+from .hand import link_points_w, pad_point_w
+from .objects import ObjectSpec
+from .recording import META_RUN, sensor_from_metadata
+
+APPLICATION_ID = "tactile"
+FINGER_COLORS = np.array([[230, 120, 30], [40, 120, 230]], dtype=np.uint8)
+GREY = np.array([150, 150, 150], dtype=np.uint8)
+MAIN = [240, 200, 40]  # the estimate of each plot (visible on the dark and the light theme)
+OBJECT_COLOR = np.array([110, 110, 110], dtype=np.uint8)
+P_STAR_COLOR = np.array([200, 40, 200], dtype=np.uint8)
+P_NEXT_COLOR = np.array([30, 170, 60], dtype=np.uint8)
+FORCE_SCALE_M_PER_N = 0.002
+PAD_SAMPLES = 24
+_MIRROR_Y = rr.Transform3D(scale=[1.0, -1.0, 1.0])
+
+
+class ReplayError(Exception):
+    """The viewer cannot be shown (no display, viewer failed to start); one line."""
+
+
+# ------------------------------------------------------------------------ data (no rerun)
+
+
+@dataclass(frozen=True)
+class _Perception:
+    """Per-iteration perception, from the steps or else from an offline fit (SI, frame W/O)."""
+
+    stamps_ns: np.ndarray  # (n,)
+    p_w: np.ndarray  # (n, 2, 2)
+    normal_w: np.ndarray  # (n, 2, 2)
+    finger_force_n: np.ndarray  # (n, 2)
+    force_n: np.ndarray  # (n,)
+    gamma_rad: np.ndarray  # (n,)
+    gamma_paper_rad: np.ndarray  # (n,)
+    p_mapped_o: np.ndarray  # (n, 2, 2)
+
+
+@dataclass(frozen=True)
+class _Circles:
+    """Per-iteration circles of both fingers; nan where there is none."""
+
+    stamps_ns: np.ndarray  # (n,)
+    center_w: np.ndarray  # (n, 2, 2)
+    radius_w: np.ndarray  # (n, 2) radius of the world circle (used fits only)
+    center_o: np.ndarray  # (n, 2, 2)
+    radius_o: np.ndarray  # (n, 2)
+    used: np.ndarray  # (n, 2) bool
+    label: str  # "online" or "offline <method>, window m"
+
+
+def _nan(*shape) -> np.ndarray:
+    return np.full(shape, np.nan)
+
+
+def _perception(recording, fit_result) -> _Perception | None:
+    steps = recording.steps
+    if steps:
+        stack = lambda name: np.array([getattr(s, name) for s in steps], dtype=float)  # noqa: E731
+        return _Perception(np.array([s.stamp_ns for s in steps], dtype=np.int64),
+                           stack("p_contact_w"), stack("normal_w"), stack("finger_force_n"),
+                           stack("force_n"), stack("gamma_rad"), stack("gamma_paper_rad"),
+                           stack("p_mapped_o"))
+    if fit_result is None:
+        return None
+    its = [it for it in fit_result.iterations if it.obs is not None]
+    if not its:
+        return None
+    stack = lambda name: np.array([getattr(it.obs, name) for it in its], dtype=float)  # noqa: E731
+    return _Perception(np.array([it.stamp_ns for it in its], dtype=np.int64), stack("p_w"),
+                       stack("normal_w"), stack("finger_force_n"), stack("force_n"),
+                       stack("gamma_rad"), stack("gamma_paper_rad"), stack("p_mapped_o"))
+
+
+def _online_circles(steps) -> _Circles | None:
+    if not steps:
+        return None
+    n = len(steps)
+    cw, rw, co, ro = _nan(n, 2, 2), _nan(n, 2), _nan(n, 2, 2), _nan(n, 2)
+    used = np.zeros((n, 2), dtype=bool)
+    for k, s in enumerate(steps):
+        for i, f in enumerate(s.fits):
+            r = abs(f.radius_m)
+            if not math.isfinite(r):
+                continue
+            if np.all(np.isfinite(f.center_w_m)):
+                cw[k, i], rw[k, i] = f.center_w_m, r
+            if np.all(np.isfinite(f.center_o_m)):
+                co[k, i], ro[k, i] = f.center_o_m, r
+            used[k, i] = f.used
+    return _Circles(np.array([s.stamp_ns for s in steps], dtype=np.int64), cw, rw, co, ro, used,
+                    "online (controller)")
+
+
+def _offline_circles(fit_result) -> _Circles:
+    its = fit_result.iterations
+    n = len(its)
+    cw, rw, co, ro = _nan(n, 2, 2), _nan(n, 2), _nan(n, 2, 2), _nan(n, 2)
+    used = np.zeros((n, 2), dtype=bool)
+    for k, it in enumerate(its):
+        if it.obs is None or not it.fits:
+            continue
+        for i, (fit, r, _why) in enumerate(it.fits):
+            if r is not None:
+                cw[k, i] = it.obs.p_w[i] + r * it.obs.normal_w[i]
+                rw[k, i] = abs(r)
+                used[k, i] = True
+            if fit.ok and fit.curvature_per_m != 0 and math.isfinite(fit.curvature_per_m):
+                co[k, i], ro[k, i] = fit.center_m, fit.radius_m
+    return _Circles(np.array([it.stamp_ns for it in its], dtype=np.int64), cw, rw, co, ro, used,
+                    f"offline {fit_result.method}, window {fit_result.window}")
+
+
+def object_spec_from_metadata(metadata: dict[str, dict[str, str]]) -> ObjectSpec | None:
+    """The object of ``tactile.run`` (kind, size, corner radius, vertices), or None."""
+    run = metadata.get(META_RUN, {})
+    try:
+        kind = run["object_kind"]
+        mm = lambda key: float(run.get(key, "0") or 0) * 1e-3  # noqa: E731
+        vertices = tuple((x * 1e-3, y * 1e-3) for x, y in json.loads(run.get("object_vertices_mm", "[]")))
+        spec = ObjectSpec(kind, mm("object_width_mm"), mm("object_height_mm"), 0.0,
+                          mm("object_corner_radius_mm"), vertices, run.get("object_source", ""))
+        outline = spec.outline()
+    except (KeyError, ValueError, TypeError):
+        return None
+    return spec if len(outline) >= 3 and np.all(np.isfinite(outline)) else None
+
+
+def _closed(points: np.ndarray) -> np.ndarray:
+    return np.concatenate([points, points[:1]])
+
+
+def _rot(a: float) -> np.ndarray:
+    c, s = math.cos(a), math.sin(a)
+    return np.array([[c, -s], [s, c]])
+
+
+# ---------------------------------------------------------------------------- logging
+
+
+class _Timeline:
+    """Maps sample stamps to the ``iteration`` and ``sim_time`` timelines."""
+
+    def __init__(self, recording):
+        steps = recording.steps
+        if steps:
+            self._stamps = np.array([s.stamp_ns for s in steps], dtype=np.int64)
+            self._iters = np.array([s.iteration for s in steps], dtype=np.int64)
+        else:
+            self._stamps = np.array([m.stamp_ns for m in recording.measurements], dtype=np.int64)
+            self._iters = np.arange(len(self._stamps), dtype=np.int64)
+
+    def iteration(self, stamps_ns: np.ndarray) -> np.ndarray:
+        """The iteration of each stamp: that of the last step at or before it (else the first)."""
+        pos = np.searchsorted(self._stamps, stamps_ns, side="right") - 1
+        return self._iters[np.clip(pos, 0, None)]
+
+    def columns(self, stamps_ns) -> list:
+        stamps = np.asarray(stamps_ns, dtype=np.int64)
+        return [rr.TimeColumn("iteration", sequence=self.iteration(stamps)),
+                rr.TimeColumn("sim_time", duration=stamps.astype("timedelta64[ns]"))]
+
+
+def _finite_rows(points: np.ndarray) -> np.ndarray:
+    return np.all(np.isfinite(points), axis=-1)
+
+
+def _ragged_points(per_row: np.ndarray):
+    """(n, m, 2) with nan rows -> (flat finite points, per-row lengths, flat instance index)."""
+    ok = _finite_rows(per_row)
+    return per_row[ok], ok.sum(axis=1), np.nonzero(ok)[1]
+
+
+def _log_static(rec: rr.RecordingStream, recording, geom, circles: _Circles | None) -> None:
+    for root in ("world", "object"):
+        rec.log(root, _MIRROR_Y, static=True)
+    axes = dict(vectors=[[0.01, 0.0], [0.0, 0.01]], colors=[[220, 50, 50], [50, 180, 50]],
+                radii=rr.Radius.ui_points(1.0))
+    rec.log("world/axes", rr.Arrows2D(origins=[[0.0, 0.0], [0.0, 0.0]], labels=["x_W", "y_W"], **axes),
+            static=True)
+    rec.log("object/axes", rr.Arrows2D(origins=[[0.0, 0.0], [0.0, 0.0]], labels=["x_O", "y_O"], **axes),
+            static=True)
+    run = recording.metadata.get(META_RUN, {})
+    lines = [f"# {recording.path.name}", "",
+             f"- object: {run.get('object', 'unknown')}, protocol {run.get('protocol', '?')}, "
+             f"F_d = {run.get('controller.force_target_n', '?')} N, seed {run.get('seed', '?')}",
+             f"- {len(recording.measurements)} samples, {len(recording.steps)} steps, "
+             f"{len(recording.truth)} truth samples",
+             f"- circles: {circles.label if circles else 'none recorded'}",
+             f"- hand: l1 = {geom.l1_m * 1e3:.1f} mm, l2 = {geom.l2_m * 1e3:.1f} mm, "
+             f"base distance {geom.base_distance_m * 1e3:.1f} mm",
+             "- views: W and O with y up (mirrored by a static transform); forces 2 mm per N"]
+    lines += [f"- warning: {w}" for w in recording.warnings]
+    rec.log("info", rr.TextDocument("\n".join(lines), media_type="text/markdown"), static=True)
+
+
+#: name and colour of each time series (styled once, statically, where it is logged)
+_SERIES_STYLE = {
+    "series/force/F_k": ("F_k", MAIN),
+    "series/force/F_d": ("F_d", [200, 0, 0]),
+    "series/force/f1": ("pad f1", FINGER_COLORS[0]),
+    "series/force/f2": ("pad f2", FINGER_COLORS[1]),
+    "series/gamma/estimated": ("gamma_k (estimated)", MAIN),
+    "series/gamma/target": ("gamma_d", [200, 0, 0]),
+    "series/gamma/true": ("gamma (truth)", [30, 170, 60]),
+    "series/gamma/paper": ("gamma Eq. (2)", [120, 120, 200]),
+    "series/radius/f1": ("f1 fitted", FINGER_COLORS[0]),
+    "series/radius/f2": ("f2 fitted", FINGER_COLORS[1]),
+    "series/radius/true_f1": ("f1 true", FINGER_COLORS[0] // 2 + 60),
+    "series/radius/true_f2": ("f2 true", FINGER_COLORS[1] // 2 + 60),
+    "series/mode/segment": ("segment", MAIN),
+    "series/mode/use_curvatures": ("use_curvatures", [200, 0, 200]),
+    "series/mode/stage": ("stage (1 = local curvatures)", [30, 170, 60]),
+}
+_HIDDEN_SERIES = {"series/gamma/paper"}
+_POINT_SERIES = {"series/radius/true_f1", "series/radius/true_f2"}
+
+
+def _send_series(rec, path: str, index: list, values) -> None:
+    """One scalar series, whole, with its static style (lines; points for sparse truth)."""
+    name, color = _SERIES_STYLE[path]
+    if path in _POINT_SERIES:
+        style = rr.SeriesPoints(colors=[color], names=[name], marker_sizes=[1.5])
+    else:
+        style = rr.SeriesLines(colors=[color], names=[name], visible_series=[path not in _HIDDEN_SERIES])
+    rec.log(path, style, static=True)
+    rec.send_columns(path, index, rr.Scalars.columns(scalars=np.asarray(values, dtype=float)))
+
+
+def _log_hand(rec, recording, geom, tl: _Timeline) -> None:
+    meas = recording.measurements
+    stamps = np.array([m.stamp_ns for m in meas], dtype=np.int64)
+    s = np.linspace(0.0, geom.pad_length_m, PAD_SAMPLES)
+    for i in range(2):
+        links = [link_points_w(geom, i, m.joints_rad[2 * i:2 * i + 2]) for m in meas]
+        pads = [pad_point_w(geom, i, m.joints_rad[2 * i:2 * i + 2], s)[0] for m in meas]
+        color = FINGER_COLORS[i]
+        rec.send_columns(f"world/hand/f{i + 1}/links", tl.columns(stamps),
+                         rr.LineStrips2D.columns(strips=links))
+        rec.send_columns(f"world/hand/f{i + 1}/pad", tl.columns(stamps),
+                         rr.LineStrips2D.columns(strips=pads))
+        rec.log(f"world/hand/f{i + 1}/links", rr.LineStrips2D.from_fields(
+            colors=[color], radii=rr.Radius.ui_points(3.0), labels=[f"f{i + 1}"]), static=True)
+        rec.log(f"world/hand/f{i + 1}/pad", rr.LineStrips2D.from_fields(
+            colors=[color // 2], radii=rr.Radius.ui_points(1.5)), static=True)
+
+
+def _log_pads(rec, recording, tl: _Timeline) -> None:
+    """Texel forces (N) as 13 x 6 tensors; one rr.log per frame (Tensor has no batches)."""
+    force_per_count = sensor_from_metadata(recording.metadata)["force_per_count_n"]
+    meas = recording.measurements
+    peak = max(float(max(m.texels1.max(), m.texels2.max())) for m in meas) * force_per_count
+    value_range = (0.0, peak if peak > 0 else 1.0)
+    stamps = np.array([m.stamp_ns for m in meas], dtype=np.int64)
+    iters = tl.iteration(stamps)
+    for m, k, t in zip(meas, iters.tolist(), stamps.tolist()):
+        rec.set_time("iteration", sequence=k)
+        rec.set_time("sim_time", duration=np.timedelta64(t, "ns"))
+        for i, texels in enumerate((m.texels1, m.texels2)):
+            rec.log(f"pads/f{i + 1}", rr.Tensor(np.asarray(texels, dtype=np.float32) * force_per_count,
+                                                dim_names=["y (0 = tip)", "x"], value_range=value_range))
+    rec.reset_time()
+
+
+def _log_object(rec, recording, tl: _Timeline) -> None:
+    spec = object_spec_from_metadata(recording.metadata)
+    truth = recording.truth
+    if spec is None or not truth:
+        return
+    outline = _closed(spec.outline(128))
+    poses = np.array([t.object_pose for t in truth])
+    strips = [outline @ _rot(th).T + xy for xy, th in zip(poses[:, :2], poses[:, 2])]
+    rec.send_columns("world/object/outline", tl.columns([t.stamp_ns for t in truth]),
+                     rr.LineStrips2D.columns(strips=strips))
+    rec.log("world/object/outline", rr.LineStrips2D.from_fields(
+        colors=[OBJECT_COLOR], radii=rr.Radius.ui_points(1.5), labels=[spec.name]), static=True)
+    # The outline in O: O is W at k = 0 moved to P1_0; the object body is fixed in O.
+    c10 = truth[0].contact_w_m[0]
+    if np.all(np.isfinite(c10)):
+        x0, th0 = poses[0, :2], poses[0, 2]
+        body_p10 = _rot(-th0) @ (c10 - x0)
+        outline_o = (outline - body_p10) @ _rot(th0).T
+        rec.log("object/truth_outline", rr.LineStrips2D([outline_o], colors=[OBJECT_COLOR],
+                                                         radii=rr.Radius.ui_points(1.0),
+                                                         labels=[f"{spec.name} (true)"]), static=True)
+
+
+def _log_perception(rec, recording, perc: _Perception, tl: _Timeline) -> None:
+    idx = tl.columns(perc.stamps_ns)
+    n = len(perc.stamps_ns)
+    colors2 = np.tile(FINGER_COLORS, (n, 1, 1))
+    pts, lengths, inst = _ragged_points(perc.p_w)
+    rec.send_columns("world/contacts/current", idx, rr.Points2D.columns(
+        positions=pts, colors=FINGER_COLORS[inst], labels=[f"P{i + 1}" for i in inst]).partition(lengths))
+    rec.log("world/contacts/current", rr.Points2D.from_fields(radii=rr.Radius.ui_points(5.0), show_labels=False),
+            static=True)
+    # history: per row k, one strip per finger through the finite P_i,0 .. P_i,k
+    strips = []
+    for k in range(n):
+        for i in range(2):
+            past = perc.p_w[:k + 1, i]
+            strips.append(past[_finite_rows(past)])
+    rec.send_columns("world/contacts/trace", idx, rr.LineStrips2D.columns(strips=strips).partition([2] * n))
+    rec.log("world/contacts/trace", rr.LineStrips2D.from_fields(
+        colors=FINGER_COLORS, radii=rr.Radius.ui_points(1.0)), static=True)
+    # forces: arrows along the inward normal, length proportional to the pad force
+    vec = perc.normal_w * (perc.finger_force_n[..., None] * FORCE_SCALE_M_PER_N)
+    ok = _finite_rows(vec) & _finite_rows(perc.p_w)
+    rec.send_columns("world/forces", idx, rr.Arrows2D.columns(
+        origins=perc.p_w[ok], vectors=vec[ok], colors=colors2[ok],
+        labels=[f"{f:.2f} N" for f in perc.finger_force_n[ok]]).partition(ok.sum(axis=1)))
+    rec.log("world/forces", rr.Arrows2D.from_fields(radii=rr.Radius.ui_points(1.5), show_labels=False), static=True)
+    # object frame: mapped points, history per finger and current
+    for i in range(2):
+        m = perc.p_mapped_o[:, i]
+        ok_i = _finite_rows(m)
+        cum = np.cumsum(ok_i)
+        flat = np.concatenate([m[:k + 1][ok_i[:k + 1]] for k in range(n)]) if n else np.zeros((0, 2))
+        rec.send_columns(f"object/mapped/f{i + 1}", idx,
+                         rr.Points2D.columns(positions=flat).partition(cum))
+        rec.log(f"object/mapped/f{i + 1}", rr.Points2D.from_fields(
+            colors=[FINGER_COLORS[i]], radii=rr.Radius.ui_points(2.0)), static=True)
+    pts, lengths, inst = _ragged_points(perc.p_mapped_o)
+    rec.send_columns("object/mapped/current", idx, rr.Points2D.columns(
+        positions=pts, colors=FINGER_COLORS[inst] // 2, labels=[f"P{i + 1}^o" for i in inst]).partition(lengths))
+    rec.log("object/mapped/current", rr.Points2D.from_fields(radii=rr.Radius.ui_points(4.5), show_labels=False),
+            static=True)
+    # series
+    deg = np.degrees
+    for path, values in (("series/force/F_k", perc.force_n), ("series/force/f1", perc.finger_force_n[:, 0]),
+                         ("series/force/f2", perc.finger_force_n[:, 1]),
+                         ("series/gamma/estimated", deg(perc.gamma_rad)),
+                         ("series/gamma/paper", deg(perc.gamma_paper_rad))):
+        _send_series(rec, path, idx, values)
+
+
+def _log_steps(rec, recording, tl: _Timeline) -> None:
+    steps = recording.steps
+    if not steps:
+        return
+    stamps = np.array([s.stamp_ns for s in steps], dtype=np.int64)
+    idx = tl.columns(stamps)
+    for path, name, color in (("world/targets/p_star", "p_star_w", P_STAR_COLOR),
+                              ("world/targets/p_next", "p_target_w", P_NEXT_COLOR)):
+        pts, lengths, inst = _ragged_points(np.array([getattr(s, name) for s in steps]))
+        label = "P*" if name == "p_star_w" else "P_k+1"
+        rec.send_columns(path, idx, rr.Points2D.columns(
+            positions=pts, labels=[f"{label}{i + 1}" for i in inst]).partition(lengths))
+        rec.log(path, rr.Points2D.from_fields(colors=[color], radii=rr.Radius.ui_points(3.5), show_labels=False),
+                static=True)
+    f_d = float(params_from_metadata(recording.metadata).force_target_n)
+    for path, values in (("series/force/F_d", np.full(len(steps), f_d)),
+                         ("series/gamma/target", np.degrees([s.gamma_target_rad for s in steps])),
+                         ("series/mode/segment", np.array([s.segment for s in steps], dtype=float)),
+                         ("series/mode/use_curvatures", np.array([s.use_curvatures for s in steps], dtype=float)),
+                         ("series/mode/stage", np.array([s.stage for s in steps], dtype=float))):
+        _send_series(rec, path, idx, values)
+    # segment boundaries and notes as text log entries
+    rows, texts, levels = [], [], []
+    n_segments = len({s.segment for s in steps})
+    for k, s in enumerate(steps):
+        first = k == 0 or steps[k - 1].segment != s.segment
+        last = k == len(steps) - 1 or steps[k + 1].segment != s.segment
+        if first:
+            rows.append(k)
+            texts.append(f"segment {s.segment + 1}/{n_segments} starts at iteration {s.iteration}: gamma_d = "
+                         f"{math.degrees(s.gamma_target_rad):+.2f} deg, "
+                         f"{'with' if s.use_curvatures else 'without'} local curvatures")
+            levels.append("INFO")
+        if last:
+            rows.append(k)
+            texts.append(f"segment {s.segment + 1} ends at iteration {s.iteration}: "
+                         f"{s.termination or 'no termination recorded (the recording ends)'}")
+            levels.append("INFO" if s.termination == REACHED else "WARN")
+    rec.send_columns("events/segments", tl.columns(stamps[rows]),
+                     rr.TextLog.columns(text=texts, level=levels))
+    notes = [k for k, s in enumerate(steps) if s.note]
+    if notes:
+        rec.send_columns("events/notes", tl.columns(stamps[notes]),
+                         rr.TextLog.columns(text=[steps[k].note for k in notes], level=["DEBUG"] * len(notes)))
+
+
+def _log_circles(rec, circles: _Circles, tl: _Timeline) -> None:
+    idx = tl.columns(circles.stamps_ns)
+    n = len(circles.stamps_ns)
+    fingers = np.tile([0, 1], (n, 1))
+    tag = "" if circles.label.startswith("online") else f" ({circles.label.split(',')[0]})"
+    for path, centers, radii, colors_of in (
+        ("world/circles", circles.center_w, circles.radius_w, lambda i, used: FINGER_COLORS[i]),
+        ("object/circles", circles.center_o, circles.radius_o,
+         lambda i, used: np.where(used[:, None], FINGER_COLORS[i], GREY)),
+    ):
+        ok = _finite_rows(centers) & np.isfinite(radii)
+        i_ok = fingers[ok]
+        labels = [f"C{i + 1}: r = {r * 1e3:.1f} mm{'' if u else ' (rejected)'}{tag}"
+                  for i, r, u in zip(i_ok, radii[ok], circles.used[ok])]
+        rec.send_columns(path, idx, rr.Ellipses2D.columns(
+            centers=centers[ok], half_sizes=np.repeat(radii[ok][:, None], 2, axis=1),
+            colors=colors_of(i_ok, circles.used[ok]), labels=labels).partition(ok.sum(axis=1)))
+        rec.log(path, rr.Ellipses2D.from_fields(line_radii=rr.Radius.ui_points(1.0),
+                                                show_labels=path.startswith("object")), static=True)
+    for i in range(2):
+        r_mm = np.where(circles.used[:, i], circles.radius_w[:, i] * 1e3, np.nan)
+        _send_series(rec, f"series/radius/f{i + 1}", idx, r_mm)
+
+
+def _log_truth_series(rec, recording, tl: _Timeline) -> None:
+    truth = recording.truth
+    if not truth:
+        return
+    stamps = np.array([t.stamp_ns for t in truth], dtype=np.int64)
+    theta = np.array([t.object_pose[2] for t in truth])
+    _send_series(rec, "series/gamma/true", tl.columns(stamps), np.degrees(theta - theta[0]))
+    radius = np.array([t.contact_radius_m for t in truth])
+    for i in range(2):
+        ok = np.isfinite(radius[:, i]) & (radius[:, i] > 0)  # a polygon vertex reads 0
+        if ok.any():
+            _send_series(rec, f"series/radius/true_f{i + 1}", tl.columns(stamps[ok]), radius[ok, i] * 1e3)
+
+
+def log_recording(rec: rr.RecordingStream, recording, fit_result=None) -> None:
+    """Log everything of ``recording`` to ``rec`` (see the module docstring for the paths).
+
+    ``fit_result`` (an offline :class:`~tactile_cli.analysis.FitResult` of the same
+    recording) replaces the controller's online circles by the offline ones. Nothing is
+    read but the recording; the stream's time cursor is reset at the end.
+    """
+    geom = hand_from_metadata(recording.metadata)
+    tl = _Timeline(recording)
+    circles = _offline_circles(fit_result) if fit_result is not None else _online_circles(recording.steps)
+    _log_static(rec, recording, geom, circles)
+    if recording.measurements:
+        _log_hand(rec, recording, geom, tl)
+        _log_pads(rec, recording, tl)
+    _log_object(rec, recording, tl)
+    perc = _perception(recording, fit_result)
+    if perc is not None:
+        _log_perception(rec, recording, perc, tl)
+    _log_steps(rec, recording, tl)
+    if circles is not None:
+        _log_circles(rec, circles, tl)
+    _log_truth_series(rec, recording, tl)
+
+
+# -------------------------------------------------------------------------- blueprint
+
+
+def _bounds(points: np.ndarray, margin: float) -> tuple[list[float], list[float]]:
+    """Visual bounds of the mirrored (y -> -y) 2D views around ``points`` (W or O, m)."""
+    pts = points[_finite_rows(points)]
+    if not len(pts):
+        pts = np.zeros((1, 2))
+    lo, hi = pts.min(axis=0) - margin, pts.max(axis=0) + margin
+    return [float(lo[0]), float(hi[0])], [float(-hi[1]), float(-lo[1])]
+
+
+def blueprint(recording) -> rrb.Blueprint:
+    """Default layout: W view and the pads | O view and the logs | time series."""
+    geom = hand_from_metadata(recording.metadata)
+    pts = [np.array([[0.0, 0.0], [geom.base_distance_m, 0.0]])]
+    if recording.measurements:
+        s_tip = np.array([geom.pad_length_m])
+        for m in recording.measurements[:: max(1, len(recording.measurements) // 20)]:
+            for i in range(2):
+                pts.append(link_points_w(geom, i, m.joints_rad[2 * i:2 * i + 2]))
+                pts.append(pad_point_w(geom, i, m.joints_rad[2 * i:2 * i + 2], s_tip)[0])
+    wx, wy = _bounds(np.concatenate(pts), 0.01)
+    mapped = np.concatenate([s.p_mapped_o for s in recording.steps]) if recording.steps else np.zeros((1, 2))
+    ox, oy = _bounds(np.concatenate([mapped, np.zeros((1, 2))]), 0.02)
+    pad_view = lambda i: rrb.TensorView(  # noqa: E731
+        origin=f"pads/f{i}", name=f"pad f{i}: texel forces [N] (row 0 = tip)",
+        slice_selection=rrb.TensorSliceSelection(width=1, height=0),
+        scalar_mapping=rrb.TensorScalarMapping(colormap="Viridis", mag_filter="Nearest"))
+    series = lambda what, name, unit: rrb.TimeSeriesView(  # noqa: E731
+        origin=f"series/{what}", name=f"{name} [{unit}]")
+    return rrb.Blueprint(
+        rrb.Horizontal(
+            rrb.Vertical(
+                rrb.Spatial2DView(origin="/", contents=["+ /world/**"], name="hand frame W [m], y up",
+                                  visual_bounds=rrb.VisualBounds2D(x_range=wx, y_range=wy)),
+                rrb.Horizontal(pad_view(1), pad_view(2)),
+                row_shares=[3, 2]),
+            rrb.Vertical(
+                rrb.Spatial2DView(origin="/", contents=["+ /object/**"],
+                                  name="object frame O [m]: mapped points and circles (Fig. 6e)",
+                                  visual_bounds=rrb.VisualBounds2D(x_range=ox, y_range=oy)),
+                rrb.Tabs(rrb.TextLogView(origin="events/segments", name="segments"),
+                         rrb.TextLogView(origin="events/notes", name="controller notes"),
+                         rrb.TextDocumentView(origin="info", name="run")),
+                row_shares=[3, 2]),
+            rrb.Vertical(
+                series("force", "force F_k, F_d, per pad", "N"),
+                series("gamma", "orientation gamma", "deg"),
+                series("radius", "fitted and true local radius", "mm"),
+                series("mode", "segment, use_curvatures, stage", "-")),
+            column_shares=[4, 4, 3]),
+        rrb.BlueprintPanel(state="collapsed"),
+        rrb.SelectionPanel(state="collapsed"),
+        rrb.TimePanel(timeline="iteration", state="collapsed"),
+    )
+
+
+# ----------------------------------------------------------------------- save / spawn
+
+
+def _stream() -> rr.RecordingStream:
+    rec = rr.RecordingStream(APPLICATION_ID, recording_id=str(uuid.uuid4()), send_properties=False)
+    rec.set_log_time_enabled(False)
+    rec.set_log_tick_enabled(False)
+    return rec
+
+
+def save_rrd(recording, path, fit_result=None) -> pathlib.Path:
+    """Write ``recording`` as a rerun ``.rrd`` file (with the default blueprint); no viewer.
+
+    The file is written to ``.<name>.part`` beside ``path`` and renamed when complete, so
+    ``path`` is either the whole file or absent. Returns ``path``.
+    """
+    out = pathlib.Path(path)
+    part = out.with_name(f".{out.name}.part")
+    rec = _stream()
+    try:
+        rec.save(part, default_blueprint=blueprint(recording))
+        rec.send_recording_name(recording.path.stem)
+        log_recording(rec, recording, fit_result)
+        rec.flush()
+        rec.disconnect()
+        os.replace(part, out)
+    except BaseException:
+        rec.disconnect()  # close the file sink before removing its file
+        part.unlink(missing_ok=True)
+        raise
+    return out
+
+
+def has_display() -> bool:
+    """Whether a native viewer can open a window (Linux: $DISPLAY or $WAYLAND_DISPLAY)."""
+    if not sys.platform.startswith("linux"):
+        return True
+    return bool(os.environ.get("DISPLAY") or os.environ.get("WAYLAND_DISPLAY"))
+
+
+def viewer_executable() -> str | None:
+    """The ``rerun`` viewer beside this Python (the installed rerun-sdk's), else on PATH."""
+    for name in ("rerun", "rerun.exe"):
+        beside = pathlib.Path(sys.executable).with_name(name)
+        if beside.is_file():
+            return str(beside)
+    return shutil.which("rerun")
+
+
+def spawn(recording, fit_result=None) -> None:
+    """Spawn the rerun viewer and stream the recording to it (it goes on after we exit)."""
+    hint = "use --save OUT.rrd and open it where there is a display (rerun OUT.rrd)"
+    if not has_display():
+        raise ReplayError(f"no display ($DISPLAY / $WAYLAND_DISPLAY unset) for the viewer: {hint}")
+    rec = _stream()
+    try:
+        rr.spawn(executable_path=viewer_executable(), recording=rec, default_blueprint=blueprint(recording))
+    except Exception as exc:  # the viewer binary is missing or cannot start
+        why = " ".join(str(exc).split()).split(". ")[0][:120] or type(exc).__name__
+        raise ReplayError(f"no display or viewer: the rerun viewer did not start ({why}): {hint}") from None
+    rec.send_recording_name(recording.path.stem)
+    log_recording(rec, recording, fit_result)
+    rec.flush()
