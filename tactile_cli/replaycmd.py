@@ -7,7 +7,6 @@ from __future__ import annotations
 
 import click
 
-from .cli import DataError, output_path
 
 
 @click.command()
@@ -30,6 +29,7 @@ def replay(recording_path, save_path, force):
       tactile replay ellipse.mcap
       tactile replay ellipse.mcap --save ellipse.rrd && rerun ellipse.rrd
     """
+    from .cli import DataError, output_path
     from .recording import RecordingError, read_recording
 
     out = None
