@@ -84,7 +84,11 @@ def build_controller_params(config: dict, values: dict):
     try:
         return ControllerParams.from_paper_units(**merged)
     except ParameterError as exc:
-        raise click.UsageError(str(exc)) from None
+        text = str(exc)
+        field = text.split(" ", 1)[0]
+        keys = [k for k, (name, _) in ControllerParams.PAPER_UNITS.items() if name == field]
+        options = [opt for opt, key, _, _ in CONTROLLER_OPTIONS if keys and key == keys[0]]
+        raise click.UsageError(f"{options[0]}: {text}" if options else text) from None
 
 
 @click.group(context_settings={"help_option_names": ["-h", "--help"]})
