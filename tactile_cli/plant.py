@@ -270,20 +270,21 @@ class Plant:
     def pad_contacts(self, finger: int):
         """Physical contacts of a distal pad with the object: [(s_m, force_n, point_w), ...]."""
         f = self.fingers[finger]
+        pad, obj = f.pad_shape, self.obj_shape
         out = []
         dt = self.params.dt_s
 
         def visit(arb):
-            if self.obj_shape not in arb.shapes or f.pad_shape not in arb.shapes:
+            a, b = arb.shapes
+            if not ((a is pad and b is obj) or (b is pad and a is obj)):
                 return
-            n = arb.normal
-            force = abs(arb.total_impulse.dot(n)) / dt
+            force = abs(arb.total_impulse.dot(arb.normal)) / dt
             pts = arb.contact_point_set.points
             if not pts or force <= 0:
                 return
             share = force / len(pts)
             for cp in pts:
-                pw = cp.point_a if arb.shapes[0] is f.pad_shape else cp.point_b
+                pw = cp.point_a if a is pad else cp.point_b
                 out.append((self._s_of_point(f, pw), share, (pw.x, pw.y)))
 
         f.dist.each_arbiter(visit)
