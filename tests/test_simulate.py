@@ -163,3 +163,22 @@ def test_existing_output_needs_force(tmp_path):
     result = CliRunner().invoke(cli, ["simulate", "--quiet", "--protocol", "+1", "-o", str(out)])
     assert result.exit_code == 2 and "--force" in result.output
     assert out.read_bytes() == b"keep me"
+
+
+def test_same_seed_same_messages_across_two_processes(tmp_path):
+    import subprocess
+    import sys
+
+    paths = []
+    for name in ("p1.mcap", "p2.mcap"):
+        out = tmp_path / name
+        cmd = [sys.executable, "-m", "tactile_cli", "simulate", "-q", "--object", "ellipse",
+               "--protocol", "+2c,-1", "--seed", "7", "-o", str(out)]
+        subprocess.run(cmd, check=True, capture_output=True)
+        paths.append(out)
+    _, m1, _ = raw_messages(paths[0])
+    _, m2, _ = raw_messages(paths[1])
+    assert set(m1) == set(TOPICS)
+    for topic in TOPICS:
+        if topic != "/manipulation/timing":
+            assert m1[topic] == m2[topic], topic
