@@ -375,4 +375,4 @@ def simulate(config: RunConfig, output, progress=None) -> RunSummary:
 
 
 __all__ = ["PAPER_PROTOCOL", "RunConfig", "RunSummary", "Segment", "SegmentSummary", "GraspParams",
-           "parse_protocol", "format_protocol", "run", "simulate", "replace"]
+           "parse_protocol", "format_protocol", "run", "simulate", "build_config", "NullSink"]

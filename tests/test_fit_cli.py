@@ -17,7 +17,7 @@ from mcap_ros2.writer import Writer as Ros2Writer
 from tactile_cli import recording as R
 from tactile_cli.analysis import fit_recording, hand_from_metadata, layout_from_metadata, params_from_metadata
 from tactile_cli.cli import cli
-from tactile_cli.fitcmd import fit, report
+from tactile_cli.fitcmd import fit
 from tactile_cli.params import FIT_METHODS
 from tactile_cli.recording import RecordingWriter, read_recording
 from tactile_cli.records import RunStatus
@@ -31,14 +31,6 @@ ITERATION_KEYS = {"iteration", "stamp_ns", "skipped", "force_n", "gamma_rad", "g
                   "p_contact_w", "p_mapped_o", "mapping_flagged", "fits"}
 FIT_KEYS = {"finger", "ok", "used", "radius_m", "curvature_per_m", "center_o_m", "rms_m", "curvature_std_per_m",
             "points", "reason"}
-
-
-@pytest.fixture(autouse=True)
-def registered(monkeypatch):
-    """The lead registers fit/report on the group; until then, register them for the test."""
-    for command in (fit, report):
-        if command.name not in cli.commands:
-            monkeypatch.setitem(cli.commands, command.name, command)
 
 
 def invoke(*args):

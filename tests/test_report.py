@@ -18,7 +18,6 @@ from scipy.stats import t as student_t
 
 from tactile_cli import recording as R
 from tactile_cli.cli import cli
-from tactile_cli.fitcmd import fit, report
 from tactile_cli.plant import PlantParams
 from tactile_cli.recording import read_recording
 from tactile_cli.report import aggregate, summarize, table_rows
@@ -29,14 +28,6 @@ ROW_KEYS = {"object", "use_curvatures", "mean_force_n", "force_variance_n2", "it
             "compute_ms_per_iteration", "runs"}
 FIGURES = ("mean_force_n", "force_variance_n2", "iterations", "sim_ms_per_iteration", "compute_ms_per_iteration")
 PNG_MAGIC = b"\x89PNG\r\n\x1a\n"
-
-
-@pytest.fixture(autouse=True)
-def registered(monkeypatch):
-    """The lead registers fit/report on the group; until then, register them for the test."""
-    for command in (fit, report):
-        if command.name not in cli.commands:
-            monkeypatch.setitem(cli.commands, command.name, command)
 
 
 def invoke(*args):

@@ -21,24 +21,19 @@ from pathlib import Path
 
 import numpy as np
 
+from tactile_cli.runner import NullSink
+
 OBJECTS = ("circle", "ellipse", "rounded-rectangle", str(Path(__file__).parents[2] / "recordings" / "egg.json"))
 
 
-class _Forces:
+class _Forces(NullSink):
+    """Keeps (segment, use_curvatures, F_k) of every step; records nothing else."""
+
     def __init__(self):
         self.steps = []
 
     def write_step(self, s):
         self.steps.append((s.segment, s.use_curvatures, s.force_n))
-
-    def write_measurement(self, m):
-        pass
-
-    def write_truth(self, t):
-        pass
-
-    def write_timing(self, t):
-        pass
 
 
 def _run(obj, seed, protocol, dgamma_deg):
