@@ -171,3 +171,11 @@ def test_rolling_estimator_recovers_a_rigid_rotation():
     q1 = np.concatenate([finger_ik(HAND, i, p1[i], S0, q0[2 * i:2 * i + 2]).q_rad for i in range(2)])
     est = gamma_rolling_increment(HAND, q0, q1, [S0, S0], [S0, S0])
     assert est == pytest.approx(delta, rel=1e-5)
+
+
+def test_coincident_contacts_stop_with_a_reason_not_an_exception():
+    from tactile_cli.controller import DEGENERATE
+
+    q = symmetric_joints(half_width=0.0)  # both pad points on the same spot
+    _, cmd = run_step(measurement(q))
+    assert cmd.terminated and cmd.reason.startswith(DEGENERATE)
