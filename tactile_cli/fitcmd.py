@@ -33,7 +33,7 @@ def _write_atomic(out: Path, text: str) -> None:
 
 
 def _checked_output(path: str | None, force: bool, option: str) -> Path | None:
-    from .cli import output_path
+    from .options import output_path
 
     if path is None:
         return None
@@ -68,7 +68,7 @@ def fit(recording, window, method, fmt, output, force, rrd):
     Example:
       tactile fit ellipse.mcap --method geometric --window 20 --format json -o fit.json
     """
-    from .cli import DataError
+    from .options import DataError
     from .recording import RecordingError
     from .report import fit_file, format_fit
 
@@ -126,7 +126,7 @@ def report(paths, fmt, plots):
     Example:
       tactile report recordings/ --plots figures
     """
-    from .cli import DataError
+    from .options import DataError
     from .recording import RecordingError
     from .report import format_rows, table_rows
 

@@ -29,7 +29,7 @@ def replay(recording_path, save_path, force):
       tactile replay ellipse.mcap
       tactile replay ellipse.mcap --save ellipse.rrd && rerun ellipse.rrd
     """
-    from .cli import DataError, output_path
+    from .options import DataError, output_path
     from .recording import RecordingError, read_recording
 
     out = None

@@ -87,7 +87,7 @@ def test_unwritable_output_folder(tmp_path):
 def test_sigint_finishes_the_recording_and_exits_130(tmp_path):
     out = tmp_path / "long.mcap"
     # a slow turn: thousands of iterations, so the run is still going when interrupted
-    cmd = [sys.executable, "-m", "tactile_cli", "simulate", "--object", "circle", "--dgamma-deg", "0.01",
+    cmd = [sys.executable, "-m", "tactile_cli", "simulate", "--object", "circle", "--dgamma-deg", "0.01", "--patience", "100000",
            "--protocol", "+5c,-5c,+5,0", "--max-iterations", "2000", "-o", str(out)]
     proc = subprocess.Popen(cmd, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
     deadline = time.time() + 60

@@ -14,6 +14,7 @@ BENCHMARKS = {
     "sim": "tactile_cli.bench.sim",
     "offline": "tactile_cli.bench.offline",
     "claim": "tactile_cli.bench.claim",
+    "sweep": "tactile_cli.bench.sweep",
 }
 
 
