@@ -63,7 +63,6 @@ class ControllerState:
     gamma_rad: float = 0.0
     joints_rad: np.ndarray | None = None  # deflection-compensated joints of the previous measurement
     s_m: np.ndarray | None = None  # contact s of the previous measurement
-    p_w: np.ndarray | None = None  # contact points of the previous measurement
     p1_o: np.ndarray | None = None  # previous mapped point of f1
     p1_o_before: np.ndarray | None = None  # the one before it
     windows: tuple[np.ndarray, np.ndarray] = (np.zeros((0, 2)), np.zeros((0, 2)))
@@ -204,8 +203,7 @@ def observe(state: ControllerState, meas: Measurement, params: ControllerParams,
 
     # line 6: gamma_k (E1)
     if state.initial is None:
-        n_link0 = hand_contacts_w(hand, q_link, s)[1]
-        psi0 = tuple(math.atan2(float(v[1]), float(v[0])) for v in n_link0)
+        psi0 = tuple(math.atan2(float(v[1]), float(v[0])) for v in n_link)
         initial = InitialGrasp(q.copy(), s.copy(), p_link.copy(), theta, p_link[1] - p_link[0], psi0)
         gamma = 0.0
     else:
@@ -244,7 +242,7 @@ def observe(state: ControllerState, meas: Measurement, params: ControllerParams,
     obs = Observation(k, meas.stamp_ns, forces, float(forces.mean()), s, p, n, d, theta, gamma, g_paper,
                       np.stack([mapped_p1, mapped_p2]), bool(flagged), float(residual), windows, normal_windows,
                       initial)
-    new_state = replace(state, k=k + 1, initial=initial, gamma_rad=gamma, joints_rad=q_link, s_m=s, p_w=p_link,
+    new_state = replace(state, k=k + 1, initial=initial, gamma_rad=gamma, joints_rad=q_link, s_m=s,
                         p1_o=mapped_p1, p1_o_before=state.p1_o, windows=windows, normal_windows=normal_windows)
     return new_state, obs
 
