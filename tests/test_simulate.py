@@ -182,3 +182,16 @@ def test_same_seed_same_messages_across_two_processes(tmp_path):
     for topic in TOPICS:
         if topic != "/manipulation/timing":
             assert m1[topic] == m2[topic], topic
+
+
+def test_committed_sample_recording_is_what_the_code_produces(tmp_path):
+    """recordings/ must be regenerated (recordings/make.sh) when the simulation changes."""
+    from pathlib import Path
+
+    sample = Path(__file__).parents[1] / "recordings" / "ellipse.mcap"
+    fresh, _ = simulate_cli(tmp_path, "ellipse.mcap", "--object", "ellipse")
+    _, a, _ = raw_messages(sample)
+    _, b, _ = raw_messages(fresh)
+    for topic in TOPICS:
+        if topic != "/manipulation/timing":
+            assert a[topic] == b[topic], f"{topic}: run recordings/make.sh"
