@@ -101,6 +101,17 @@ def fit_recording(measurements, params: ControllerParams, hand: HandGeometry, la
     return FitResult(method, params.window, params, tuple(out))
 
 
+def refit(result: FitResult, method: str) -> FitResult:
+    """``result`` with the circle fits redone by ``method``, reusing its observations.
+
+    Identical to ``fit_recording(..., method=method)`` with the same window (the perception,
+    90 % of the cost, does not depend on the fit method), in a tenth of the time.
+    """
+    its = tuple(replace(it, fits=tuple(fit_fingers(it.obs, result.params, method))) if it.fits else it
+                for it in result.iterations)
+    return replace(result, method=method, iterations=its)
+
+
 def _rot(a: float) -> np.ndarray:
     c, s = math.cos(a), math.sin(a)
     return np.array([[c, -s], [s, c]])

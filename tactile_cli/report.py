@@ -23,15 +23,14 @@ import io
 import json
 import math
 import pathlib
-from dataclasses import dataclass, replace
+from dataclasses import dataclass
 from typing import Callable, Iterable
 
 import numpy as np
 
 from .analysis import (
-    FitResult, evaluate, fit_recording, hand_from_metadata, layout_from_metadata, params_from_metadata,
+    FitResult, evaluate, fit_recording, hand_from_metadata, layout_from_metadata, params_from_metadata, refit,
 )
-from .controller import fit_fingers
 from .params import FIT_METHODS
 from .recording import Recording, RecordingError, read_recording
 
@@ -84,17 +83,6 @@ class FitReport:
     truth: dict | None
     methods: dict | None
     online: dict | None
-
-
-def refit(result: FitResult, method: str) -> FitResult:
-    """``result`` with the circle fits redone by ``method``, reusing its observations.
-
-    Identical to ``fit_recording(..., method=method)`` with the same window (the perception,
-    90 % of the cost, does not depend on the fit method), in a tenth of the time.
-    """
-    its = tuple(replace(it, fits=tuple(fit_fingers(it.obs, result.params, method))) if it.fits else it
-                for it in result.iterations)
-    return replace(result, method=method, iterations=its)
 
 
 def fit_file(path, method: str | None = None, window: int | None = None) -> FitReport:

@@ -21,7 +21,7 @@ from tactile_cli.fitcmd import fit
 from tactile_cli.params import FIT_METHODS
 from tactile_cli.recording import RecordingWriter, read_recording
 from tactile_cli.records import RunStatus
-from tactile_cli.report import refit
+from tactile_cli.analysis import refit
 
 SAMPLES = pathlib.Path(__file__).resolve().parents[1] / "recordings"
 ELLIPSE = SAMPLES / "ellipse.mcap"
