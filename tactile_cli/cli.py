@@ -21,6 +21,7 @@ from .options import (  # noqa: F401  (re-exported for the command modules)
     build_controller_params,
     controller_options,
     output_path,
+    run_options,
 )
 
 
@@ -38,15 +39,7 @@ def cli() -> None:
 @cli.command()
 @click.option("--object", "object_name", default=None,
               help="circle, ellipse (default), rounded-rectangle, or a JSON file of outline points [mm]")
-@click.option("--size", default=None, help="WIDTHxHEIGHT [mm], width across the fingers (e.g. 30x42)")
-@click.option("--mass-g", type=float, default=None, help="object mass [g] (default 30)")
-@click.option("--corner-radius-mm", type=float, default=None, help="corner radius of the rounded rectangle [mm]")
-@click.option("--protocol", default=None,
-              help="segments in degrees, suffix c = with local curvatures (default Section IV: +5c,-5c,+5,0)")
-@controller_options
-@click.option("--gravity/--no-gravity", default=None, help="gravity in the grasp plane (default on)")
-@click.option("--max-iterations", type=click.IntRange(1, 100000), default=None,
-              help="iteration limit per protocol segment (default 400)")
+@run_options
 @click.option("--config", "config_file", default=None, help="TOML file with any of these options (paper units)")
 @click.option("--seed", type=int, default=None, help="random seed (object pose, sensor noise); default 0")
 @click.option("--output", "-o", default=None, help="recording to write (default OBJECT.mcap)")

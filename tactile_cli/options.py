@@ -85,3 +85,22 @@ def build_controller_params(config: dict, values: dict):
         keys = [k for k, (name, _) in ControllerParams.PAPER_UNITS.items() if name == field]
         options = [opt for opt, key, _, _ in CONTROLLER_OPTIONS if keys and key == keys[0]]
         raise click.UsageError(f"{options[0]}: {text}" if options else text) from None
+
+
+def run_options(func):
+    """The object and protocol options that ``simulate`` and ``sweep`` share (paper units)."""
+    options = [
+        click.option("--size", default=None, help="WIDTHxHEIGHT [mm], width across the fingers (e.g. 30x42)"),
+        click.option("--mass-g", type=float, default=None, help="object mass [g] (default 30)"),
+        click.option("--corner-radius-mm", type=float, default=None,
+                     help="corner radius of the rounded rectangle [mm]"),
+        click.option("--protocol", default=None,
+                     help="segments in degrees, suffix c = with local curvatures (default Section IV: +5c,-5c,+5,0)"),
+        controller_options,
+        click.option("--gravity/--no-gravity", default=None, help="gravity in the grasp plane (default on)"),
+        click.option("--max-iterations", type=click.IntRange(1, 100000), default=None,
+                     help="iteration limit per protocol segment (default 400)"),
+    ]
+    for option in reversed(options):
+        func = option(func)
+    return func

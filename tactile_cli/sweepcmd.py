@@ -13,7 +13,7 @@ from pathlib import Path
 
 import click
 
-from .options import controller_options
+from .options import run_options
 
 
 class _Progress:
@@ -67,15 +67,7 @@ def _output_dir(path: str) -> Path:
               help="circle, ellipse, rounded-rectangle or a JSON file of outline points [mm]; repeatable")
 @click.option("--seeds", type=click.IntRange(min=1), default=None,
               help="seeds 0 .. N-1 per cell (default: the grid file's, else 1)")
-@click.option("--size", default=None, help="WIDTHxHEIGHT [mm] of every object")
-@click.option("--mass-g", type=float, default=None, help="object mass [g] (default 30)")
-@click.option("--corner-radius-mm", type=float, default=None, help="corner radius of the rounded rectangle [mm]")
-@click.option("--protocol", default=None,
-              help="segments in degrees, suffix c = with local curvatures (default Section IV: +5c,-5c,+5,0)")
-@controller_options
-@click.option("--gravity/--no-gravity", default=None, help="gravity in the grasp plane (default on)")
-@click.option("--max-iterations", type=click.IntRange(1, 100000), default=None,
-              help="iteration limit per protocol segment (default 400)")
+@run_options
 @click.option("--workers", type=click.IntRange(min=1), default=None,
               help="local worker processes (default: the number of CPUs)")
 @click.option("--scheduler", default=None,
