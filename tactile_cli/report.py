@@ -34,7 +34,7 @@ from .analysis import (
 from .params import FIT_METHODS
 from .recording import Recording, RecordingError, read_recording
 
-#: Offline and online circles must agree to this (same code, same inputs: the lead measured 0).
+#: Offline and online circles must agree to this (same code, same inputs: measured difference 0).
 ONLINE_TOLERANCE = 1e-9
 
 
