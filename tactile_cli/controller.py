@@ -15,8 +15,9 @@ from dataclasses import dataclass, replace
 
 import numpy as np
 
-from .curvature import CircleFit, fit_circle, map_contacts_to_object, push_window
+from .curvature import CircleFit, fit_circle, push_window
 from .hand import HandGeometry, deflected_joints, hand_contacts_w, hand_ik
+from .mapping import map_contacts_to_object
 from .pad import PadLayout, pad_contact
 from .params import ControllerParams
 from .records import FingerFit, Measurement, StepRecord
