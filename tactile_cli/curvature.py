@@ -33,7 +33,8 @@ Fits (E8: algebraic Hyper fit, then geometric refinement; the fit reports its qu
   ``contact + t * normal``); Gauss-Newton on the orthogonal distances.
 
 No fit raises for bad data: it returns a falsy :class:`CircleFit` with a ``reason``
-("too few points", "non-finite points", "duplicate points", "did not converge", ...).
+("too few points", "non-finite points", "duplicate points", "collinear points" for data on
+a line to rounding error, "did not converge", ...).
 Only programming errors (unknown method, arrays of the wrong shape) raise ``ValueError``.
 ``ok`` means the computation succeeded; :func:`is_usable` says whether the fit's own
 quality figures (curvature uncertainty, residuals against the radius) make its radius
@@ -147,6 +148,27 @@ class CircleFit:
 def _failure(method: str, reason: str, n_points: int) -> CircleFit:
     return CircleFit(False, reason, method, math.nan, _NAN2, _NAN2, math.nan, math.nan,
                      math.nan, n_points)
+
+
+def _reject_exact_lines(fit_function):
+    """Exactly collinear points determine no circle: a failure value, not a k = 0 line.
+
+    Noisy flat data still give ``ok`` with a curvature near 0 (their residuals are not 0);
+    only data on a line to rounding error are rejected ("collinear points").
+    """
+    import functools
+
+    @functools.wraps(fit_function)
+    def wrapper(points_m, *args, **kwargs):
+        fit = fit_function(points_m, *args, **kwargs)
+        if fit.ok and fit.curvature_per_m == 0.0:
+            pts = np.asarray(points_m, dtype=float)
+            span = float(np.max(np.ptp(pts, axis=0))) if pts.size else 0.0
+            if fit.rms_m <= 1e-9 * span:
+                return _failure(fit.method, "collinear points", fit.n_points)
+        return fit
+
+    return wrapper
 
 
 def _frozen2(x: float, y: float) -> np.ndarray:
@@ -480,13 +502,15 @@ def _hyper_curve(prep: _Prepared):
     return _anchor_from_implicit(*coef, prep)
 
 
+@_reject_exact_lines
 def fit_hyper(points_m: np.ndarray) -> CircleFit:
     """Algebraic Hyper circle fit (Al-Sharadqah & Chernov 2009).
 
     The points are centred on their centroid and scaled by their RMS distance to it; the
     generalised eigenproblem ``M A = eta N_hyper A`` is reduced to a quartic in eta solved
-    by Newton's method (see ``_hyper_coefficients``). Exactly collinear data give the line
-    (curvature 0, normal perpendicular to it).
+    by Newton's method (see ``_hyper_coefficients``). Exactly collinear data determine no
+    circle and give the failure value "collinear points"; nearly flat (noisy) data give a
+    curvature near 0.
 
     Parameters
     ----------
@@ -508,6 +532,7 @@ def fit_hyper(points_m: np.ndarray) -> CircleFit:
     return _free_result(prep, "hyper", *curve)
 
 
+@_reject_exact_lines
 def fit_geometric(points_m: np.ndarray, initial: CircleFit | None = None,
                   max_iterations: int = 50) -> CircleFit:
     """Orthogonal-distance (geometric) circle fit by Levenberg-Marquardt.
@@ -602,6 +627,7 @@ def fit_geometric(points_m: np.ndarray, initial: CircleFit | None = None,
     return _free_result(prep, method, *curve)
 
 
+@_reject_exact_lines
 def fit_tangent(points_m: np.ndarray, contact_m: np.ndarray, normal: np.ndarray,
                 max_iterations: int = 20, contact_std_m: float | None = 0.0) -> CircleFit:
     """Curvature of the circle tangent to the fingertip at the current contact.

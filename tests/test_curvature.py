@@ -233,20 +233,16 @@ def test_short_noisy_flat_segment_still_converges():
 
 
 @pytest.mark.parametrize("method", FIT_METHODS)
-def test_exactly_collinear_points_give_the_line(method):
+def test_exactly_collinear_points_are_a_failure_value(method):
     direction = np.array([0.6, 0.8])
     pts = np.array([0.05, -0.02]) + np.outer(np.linspace(-0.01, 0.02, 30), direction)
     normal = np.array([-0.8, 0.6])
     res = fit_circle(pts, method, contact_m=pts[3], normal=normal)
-    assert res.ok
-    assert res.curvature_per_m == 0.0
-    assert res.radius_m == math.inf
-    assert np.isnan(res.center_m).all()
-    assert res.arc_span_rad == 0.0
-    assert abs(float(res.normal @ direction)) < 1e-12
-    offset = res.anchor_m - pts[0]
-    assert abs(float(offset @ normal)) < 1e-15                 # anchor on the line
-    assert res.rms_m < 1e-15
+    check_fit_is_failure(res, "collinear points")
+    # a hair of noise makes it flat data again: a fit with curvature ~0, not a failure
+    noisy = pts + np.outer(np.random.default_rng(1).normal(0.0, 1e-6, 30), normal)
+    res = fit_circle(noisy, method, contact_m=noisy[3], normal=normal)
+    assert res.ok and abs(res.curvature_per_m) < 1.0
 
 
 @pytest.mark.parametrize("method", FIT_METHODS)
