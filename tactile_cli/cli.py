@@ -77,7 +77,8 @@ def simulate(object_name, size, mass_g, corner_radius_mm, protocol, gravity, max
     out = output_path(output, f"{run_config.spec.name}.mcap", force)
     progress = None if quiet else _Progress(len(run_config.protocol))
     try:
-        summary = run_simulation(run_config, out, progress)
+        with _CtrlC() as ctrl_c:
+            summary = run_simulation(run_config, out, progress, ctrl_c.is_set)
     except KeyboardInterrupt:
         if progress:
             progress.done()
@@ -88,6 +89,36 @@ def simulate(object_name, size, mass_g, corner_radius_mm, protocol, gravity, max
     click.echo(format_summary(summary, out))
     if not summary.segments:
         raise DataError(f"{summary.reason}; nothing to manipulate (recording {out})")
+
+
+class _CtrlC:
+    """The first Ctrl-C asks the run to stop after the current iteration; a second one stops now."""
+
+    def __enter__(self):
+        import signal
+        import threading
+
+        self._event = threading.Event()
+        self._signal = signal
+        self._previous = signal.getsignal(signal.SIGINT)
+
+        def handler(signum, frame):
+            self._event.set()
+            signal.signal(signal.SIGINT, self._previous)
+
+        try:
+            signal.signal(signal.SIGINT, handler)
+        except ValueError:  # not the main thread: keep the default behaviour
+            self._previous = None
+        return self
+
+    def is_set(self) -> bool:
+        return self._event.is_set()
+
+    def __exit__(self, *exc):
+        if self._previous is not None:
+            self._signal.signal(self._signal.SIGINT, self._previous)
+        return False
 
 
 class _Progress:

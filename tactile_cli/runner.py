@@ -244,8 +244,14 @@ def blind_grasp(plant: Plant, config: RunConfig, a0: float) -> str:
     return f"{GRASP_FAILED}: the grasp force did not settle at F_d"
 
 
-def run(config: RunConfig, sink=None, progress=None) -> RunSummary:
-    """Blind grasp, then every protocol segment; everything recorded goes to ``sink``."""
+def run(config: RunConfig, sink=None, progress=None, stop_requested=None) -> RunSummary:
+    """Blind grasp, then every protocol segment; everything recorded goes to ``sink``.
+
+    ``stop_requested`` (a callable) is polled once per iteration; when it returns True the
+    run raises KeyboardInterrupt there, between two iterations, so that the sink can be
+    finished cleanly (a Ctrl-C handler sets it: an interrupt raised inside the physics
+    engine's callbacks would otherwise be swallowed by them).
+    """
     sink = sink or NullSink()
     rng = np.random.default_rng(config.seed)
     q_open, pose, a0 = grasp_pose(config, rng)
@@ -267,6 +273,8 @@ def run(config: RunConfig, sink=None, progress=None) -> RunSummary:
         steps: list[StepRecord] = []
         seg_reason = ITERATION_LIMIT
         for _ in range(config.max_iterations_per_segment):
+            if stop_requested is not None and stop_requested():
+                raise KeyboardInterrupt
             t_a = time.perf_counter()
             meas = plant.measure()
             truth = plant.truth()
@@ -358,7 +366,7 @@ def build_config(object_name: str = "ellipse", size: str | None = None, mass_g: 
     return config
 
 
-def simulate(config: RunConfig, output, progress=None) -> RunSummary:
+def simulate(config: RunConfig, output, progress=None, stop_requested=None) -> RunSummary:
     """Run and write the recording to ``output`` (temporary name, renamed when finished)."""
     from .recording import RecordingWriter
 
@@ -368,7 +376,7 @@ def simulate(config: RunConfig, output, progress=None) -> RunSummary:
         sensor_metadata=config.layout.to_metadata() | config.sensor.to_metadata(),
         hand_metadata=config.hand.to_metadata(),
     ) as writer:
-        summary = run(config, writer, progress)
+        summary = run(config, writer, progress, stop_requested)
         extra = {"sim_time_s": repr(summary.sim_time_s), "segments": str(len(summary.segments))}
         writer.close(RunStatus(True, summary.reason, summary.iterations, extra))
     return summary
