@@ -115,14 +115,14 @@ class SensorModel:
 
     def row_loads(self, layout: PadLayout, contacts) -> np.ndarray:
         """Ideal load per row (N), (13,), for an iterable of (s_m, force_n)."""
-        edges_lo = layout.row_s_m - layout.pitch_m / 2
-        edges_hi = layout.row_s_m + layout.pitch_m / 2
-        rows = np.zeros(CELLS_Y)
-        for s0, force in contacts:
-            if force <= 0:
-                continue
-            rows += force * (ndtr((edges_hi - s0) / self.spread_m) - ndtr((edges_lo - s0) / self.spread_m))
-        return rows
+        sf = np.array([(s0, f) for s0, f in contacts if f > 0], dtype=float).reshape(-1, 2)
+        if not len(sf):
+            return np.zeros(CELLS_Y)
+        edges_lo = (layout.row_s_m - layout.pitch_m / 2)[:, None]
+        edges_hi = (layout.row_s_m + layout.pitch_m / 2)[:, None]
+        s0, force = sf[:, 0], sf[:, 1]
+        share = ndtr((edges_hi - s0) / self.spread_m) - ndtr((edges_lo - s0) / self.spread_m)
+        return share @ force
 
     def counts(self, layout: PadLayout, contacts, rng: np.random.Generator | None) -> np.ndarray:
         """Texel counts (13, 6) int16 for the given contacts; ``rng`` None = noise-free."""

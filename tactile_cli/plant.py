@@ -332,7 +332,7 @@ class Plant:
         radius = np.full(2, math.nan)
         force = np.zeros(2)
         for i in range(2):
-            cs = self.pad_contacts(i)
+            cs = self._frame[i][-1] if self._frame[i] else self.pad_contacts(i)  # the last step's contacts
             if not cs:
                 continue
             f = np.array([c[1] for c in cs])
