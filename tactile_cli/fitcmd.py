@@ -57,7 +57,10 @@ def _checked_output(path: str | None, force: bool, option: str) -> Path | None:
 @click.option("--force", is_flag=True, help="overwrite an existing --output / --rerun file")
 @click.option("--rerun", "rrd", default=None, metavar="OUT.rrd",
               help="also save the run and the offline fits as a rerun .rrd file")
-def fit(recording, window, method, fmt, output, force, rrd):
+@click.option("--joint-stiffness", "stiffness", default=None, metavar="PROXIMAL,DISTAL",
+              help="hand calibration for the compliance compensation [N m/rad], e.g. 40,8 (the simulated "
+                   "hand) or inf,inf (none); default: the recording's, else 40,8")
+def fit(recording, window, method, fmt, output, force, rrd, stiffness):
     """Re-run contact points, object-frame mapping and circle fits offline, from joints and texels only.
 
     Needs only /joint_states and /tactile_data, so it reads real-hand recordings too. With
@@ -74,8 +77,17 @@ def fit(recording, window, method, fmt, output, force, rrd):
 
     out = _checked_output(output, force, "--output")
     rrd_out = _checked_output(rrd, force, "--rerun")
+    joint_stiffness = None
+    if stiffness is not None:
+        try:
+            joint_stiffness = tuple(float(v) for v in stiffness.split(","))
+            if len(joint_stiffness) != 2 or not all(v > 0 for v in joint_stiffness):
+                raise ValueError
+        except ValueError:
+            raise click.BadParameter(f"{stiffness!r}: expected two numbers > 0 (or inf), e.g. 40,8",
+                                     param_hint="--joint-stiffness") from None
     try:
-        result = fit_file(recording, method=method, window=window)
+        result = fit_file(recording, method=method, window=window, joint_stiffness_nm_per_rad=joint_stiffness)
     except RecordingError as exc:
         raise DataError(str(exc)) from None
     for w in result.warnings:

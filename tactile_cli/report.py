@@ -23,7 +23,7 @@ import io
 import json
 import math
 import pathlib
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from typing import Callable, Iterable
 
 import numpy as np
@@ -85,14 +85,22 @@ class FitReport:
     online: dict | None
 
 
-def fit_file(path, method: str | None = None, window: int | None = None) -> FitReport:
-    """Read a recording and fit it offline; raises RecordingError (one line naming the file)."""
+def fit_file(path, method: str | None = None, window: int | None = None,
+             joint_stiffness_nm_per_rad: tuple[float, float] | None = None) -> FitReport:
+    """Read a recording and fit it offline; raises RecordingError (one line naming the file).
+
+    ``joint_stiffness_nm_per_rad`` overrides the hand calibration used for the compliance
+    compensation (a real hand's recording has none; ``inf`` switches it off).
+    """
     rec = read_recording(path, topics="all")
     try:
         layout = layout_from_metadata(rec.metadata)
     except (RecordingError, ValueError) as exc:
         raise RecordingError(f"{rec.path}: {exc}") from None
-    params = params_from_metadata(rec.metadata)
+    recorded = params_from_metadata(rec.metadata)
+    params = recorded
+    if joint_stiffness_nm_per_rad is not None:
+        params = replace(params, joint_stiffness_nm_per_rad=tuple(joint_stiffness_nm_per_rad))
     result = fit_recording(rec.measurements, params, hand_from_metadata(rec.metadata), layout,
                            method=method, window=window)
     warnings = list(rec.warnings)
@@ -101,7 +109,9 @@ def fit_file(path, method: str | None = None, window: int | None = None) -> FitR
         truth = evaluate(result, rec.truth)
         methods = {m: truth if m == result.method else evaluate(refit(result, m), rec.truth)
                    for m in FIT_METHODS}
-    if rec.steps and result.method == params.fit_method and result.window == params.window:
+    same_settings = (result.method == recorded.fit_method and result.window == recorded.window
+                     and params.joint_stiffness_nm_per_rad == recorded.joint_stiffness_nm_per_rad)
+    if rec.steps and same_settings:
         online = online_check(rec.steps, result)
         if not online["agree"]:
             diff = max(v for k, v in online.items() if k.startswith("max_abs_diff"))

@@ -300,3 +300,13 @@ def test_rerun_export_for_real(tmp_path):
     assert result.exit_code == 0, result.output
     assert out.stat().st_size > 1000 and "wrote" in result.stderr
     assert len(strict_json(result.stdout)["fingers"]) == 2
+
+
+def test_joint_stiffness_override_changes_the_compensation():
+    base = strict_json(invoke("fit", ELLIPSE, "--format", "json").stdout)
+    rigid = strict_json(invoke("fit", ELLIPSE, "--format", "json", "--joint-stiffness", "inf,inf").stdout)
+    # without the compliance compensation the orientation estimate tracks the truth worse
+    assert rigid["truth"]["gamma_rms_deg"] > 2 * base["truth"]["gamma_rms_deg"]
+    assert "online_check" not in rigid or rigid["online_check"] is None
+    bad = CliRunner().invoke(cli, ["fit", str(ELLIPSE), "--joint-stiffness", "40"])
+    assert bad.exit_code == 2 and "--joint-stiffness" in bad.output
