@@ -4,7 +4,6 @@ from __future__ import annotations
 
 import csv
 import io
-import json
 import math
 import pathlib
 import sys
@@ -16,6 +15,7 @@ from mcap_ros2.writer import Writer as Ros2Writer
 
 from tactile_cli import recording as R
 from tactile_cli.analysis import fit_recording, hand_from_metadata, layout_from_metadata, params_from_metadata
+from cli_helpers import invoke, strict_json
 from tactile_cli.cli import cli
 from tactile_cli.fitcmd import fit
 from tactile_cli.params import FIT_METHODS
@@ -31,17 +31,6 @@ ITERATION_KEYS = {"iteration", "stamp_ns", "skipped", "force_n", "gamma_rad", "g
                   "p_contact_w", "p_mapped_o", "mapping_flagged", "fits"}
 FIT_KEYS = {"finger", "ok", "used", "radius_m", "curvature_per_m", "center_o_m", "rms_m", "curvature_std_per_m",
             "points", "reason"}
-
-
-def invoke(*args):
-    return CliRunner().invoke(cli, [str(a) for a in args], catch_exceptions=False)
-
-
-def strict_json(text: str):
-    def no_constant(name):
-        raise ValueError(f"invalid JSON constant {name}")
-
-    return json.loads(text, parse_constant=no_constant)
 
 
 @pytest.fixture(scope="module")

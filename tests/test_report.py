@@ -4,7 +4,6 @@ from __future__ import annotations
 
 import csv
 import io
-import json
 import math
 import pathlib
 import shutil
@@ -17,6 +16,7 @@ from mcap_ros2.writer import Writer as Ros2Writer
 from scipy.stats import t as student_t
 
 from tactile_cli import recording as R
+from cli_helpers import invoke, strict_json
 from tactile_cli.cli import cli
 from tactile_cli.plant import PlantParams
 from tactile_cli.recording import read_recording
@@ -28,17 +28,6 @@ ROW_KEYS = {"object", "use_curvatures", "mean_force_n", "force_variance_n2", "it
             "compute_ms_per_iteration", "runs"}
 FIGURES = ("mean_force_n", "force_variance_n2", "iterations", "sim_ms_per_iteration", "compute_ms_per_iteration")
 PNG_MAGIC = b"\x89PNG\r\n\x1a\n"
-
-
-def invoke(*args):
-    return CliRunner().invoke(cli, [str(a) for a in args], catch_exceptions=False)
-
-
-def strict_json(text: str):
-    def no_constant(name):
-        raise ValueError(f"invalid JSON constant {name}")
-
-    return json.loads(text, parse_constant=no_constant)
 
 
 @pytest.fixture(scope="module")
