@@ -9,7 +9,7 @@ grids and reports are converted.
 from __future__ import annotations
 
 import math
-from dataclasses import asdict, dataclass, fields, replace
+from dataclasses import asdict, dataclass, replace
 from typing import Any
 
 from .errors import ParameterError

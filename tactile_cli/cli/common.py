@@ -232,10 +232,10 @@ def exit_interrupted(code: int, text: str) -> None:
     sys.exit(code)
 
 
-def stdout_write(text: str) -> None:
+def stdout_write(text: str, newline: bool = True) -> None:
     """Print a result on stdout; a closed or full stdout is one line on stderr, exit 1."""
     try:
-        click.echo(text)
+        sys.stdout.write(text + "\n" if newline else text)
         sys.stdout.flush()
     except BrokenPipeError:
         devnull = os.open(os.devnull, os.O_WRONLY)

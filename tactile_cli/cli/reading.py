@@ -12,8 +12,6 @@ from __future__ import annotations
 import contextlib
 import functools
 import math
-import os
-import sys
 
 import click
 
@@ -21,7 +19,7 @@ from ..errors import ConfigError
 from ..files import AtomicFile
 from ..options import read_toml
 from ..recording import Advice, Calibration, Selection, SelectionError
-from .common import DataError, UsageFailure
+from .common import UsageFailure, stdout_write
 
 #: the option of each reading setting (library errors and advice name the setting)
 FLAGS = {"joint_topic": "--joint-topic", "tactile_topic": "--tactile-topic", "pads": "--pads",
@@ -157,24 +155,12 @@ def reading_errors(func):
     return wrapper
 
 
-def _stdout(text: str) -> None:
-    try:
-        sys.stdout.write(text)
-        sys.stdout.flush()
-    except BrokenPipeError:
-        devnull = os.open(os.devnull, os.O_WRONLY)
-        os.dup2(devnull, sys.stdout.fileno())
-        sys.exit(1)
-    except OSError as exc:
-        raise DataError(f"cannot write the result to stdout: {exc.strerror or exc}") from None
-
-
 @contextlib.contextmanager
 def output(path, force: bool, inputs=()):
     """``write(text)`` into ``path`` (written atomically, kept only when the block succeeds) or,
     with ``path`` None, onto stdout as it comes."""
     if path is None:
-        yield _stdout
+        yield functools.partial(stdout_write, newline=False)
         return
     with AtomicFile(path, force=force, inputs=inputs, text=True) as f:
         yield f.write
