@@ -21,6 +21,7 @@ from typing import Callable, Iterable, Iterator
 from .controller import ControllerState, Observation, fit_fingers, observe
 from .estimation.circle import CircleFit
 from .estimation.fits import FIT_METHODS, FingerEstimate
+from .estimation.noslip import FrictionNeeded
 from .evaluation import (ONLINE_TOLERANCE, CurvatureScore, Evaluation, Evaluator, OnlineCheck, OnlineChecker,
                          evaluate, online_check)
 from .hand import HandGeometry
@@ -109,12 +110,14 @@ class FitSummary:
     n_usable: int = 0
     last: list = field(default_factory=lambda: [(None, -1), (None, -1)])  # (fit, iteration) per finger
     last_points: list = field(default_factory=lambda: [0, 0])  # window lengths of the last usable sample
+    needed: FrictionNeeded = field(default_factory=FrictionNeeded)  # the no-slip check (estimation.noslip)
 
     def add(self, it: IterationFit) -> None:
         self.n_iterations += 1
         if it.obs is None:
             return
         self.n_usable += 1
+        self.needed.add(it.obs.p_w, it.obs.normal_w)
         self.last_points = [len(w) for w in it.obs.windows]
         for i, est in enumerate(it.fits):
             if est.usable:
@@ -123,6 +126,11 @@ class FitSummary:
     def last_usable(self, finger: int) -> tuple[CircleFit | None, int]:
         """The last fit of a finger that the controller could use, and its iteration."""
         return self.last[finger]
+
+    @property
+    def friction_needed(self) -> float:
+        """The friction coefficient the contacts needed to roll without slip (nan: no sample)."""
+        return self.needed.value
 
 
 @dataclass(frozen=True)

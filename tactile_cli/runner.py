@@ -17,6 +17,7 @@ import numpy as np
 
 from .config import RunConfig, Segment
 from .controller import ControllerState, Target, step
+from .estimation.noslip import FrictionNeeded
 from .grasp import blind_grasp, grasp_pose
 from .outcomes import Kind, Stop, Termination
 from .plant.world import Plant
@@ -39,6 +40,7 @@ class SegmentSummary:
     gamma_true_rad: float
     stop: Stop
     stage2_iterations: int = 0  # iterations that used at least one local curvature (stage 1 of the record)
+    friction_needed: float = math.nan  # the largest tan(contact line, pad normal) measured (estimation.noslip)
 
     @property
     def termination(self) -> str:
@@ -195,6 +197,10 @@ def _fault(plant, start_pose, drop_distance_m: float) -> Stop | None:
 
 def _segment_summary(index: int, seg: Segment, steps, stop: Stop, plant, state, start_pose) -> SegmentSummary:
     forces = np.array([s.force_n for s in steps if s.d_m == s.d_m])
+    needed = FrictionNeeded()
+    for s in steps:
+        if s.d_m == s.d_m:
+            needed.add(s.p_contact_w, s.normal_w)
     return SegmentSummary(
         segment=index,
         gamma_target_rad=seg.gamma_rad,
@@ -206,6 +212,7 @@ def _segment_summary(index: int, seg: Segment, steps, stop: Stop, plant, state, 
         gamma_true_rad=float(plant.object_pose()[2] - start_pose[2]),
         stop=stop,
         stage2_iterations=sum(1 for s in steps if s.stage == 1),
+        friction_needed=needed.value,
     )
 
 
@@ -215,7 +222,8 @@ def simulate(config: RunConfig, output, progress=None, stop_requested=None, forc
         summary = run(config, writer, progress, stop_requested)
         reached = sum(seg.stop.kind is Kind.SUCCESS for seg in summary.segments)
         extra = {"sim_time_s": repr(summary.sim_time_s), "segments": str(len(summary.segments)),
-                 "segments_reached": str(reached)}
+                 "segments_reached": str(reached),
+                 "friction_needed": ",".join(f"{seg.friction_needed:.4g}" for seg in summary.segments)}
         writer.close(RunStatus(True, summary.reason, summary.iterations, extra))
     return summary
 

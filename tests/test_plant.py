@@ -89,3 +89,22 @@ def test_sensor_counts_from_physics_are_in_range_and_masked():
         assert texels.min() >= 0 and texels.max() <= 4095
         assert np.all(texels[~mask] == 0)
         assert texels.sum() > 0
+
+
+@pytest.mark.parametrize("profile", ["ideal", "sdh2"])
+def test_the_pads_hold_with_the_friction_coefficient_of_the_plant(profile):
+    # Chipmunk multiplies both shapes' coefficients: the contact between a pad and the object
+    # must use plant.friction itself (not its square)
+    from dataclasses import replace as _replace
+
+    from tactile_cli.grasp import blind_grasp
+    from tactile_cli.runner import make_plant
+    base = RunConfig(make_object("ellipse"), profile=profile)
+    cfg = RunConfig(make_object("ellipse"), profile=profile, plant=_replace(base.plant, friction=0.35))
+    plant, a0 = make_plant(cfg)
+    assert blind_grasp(plant, cfg, a0, lambda support: None) is None
+    seen = []
+    for f in plant.fingers:
+        f.surface.each_arbiter(lambda arb: seen.append(arb.friction)
+                               if plant.obj_shape in arb.shapes else None)
+    assert seen and all(mu == pytest.approx(0.35) for mu in seen), seen

@@ -358,3 +358,62 @@ def test_empty_values_are_errors_not_defaults(tmp_path, args):
                                                                   else []), *args])
     assert result.exit_code == 2 and "Traceback" not in result.output
     assert not (tmp_path / "x.mcap").exists()
+
+
+def test_the_no_slip_check_is_the_tangent_of_the_contact_line_angle():
+    """Issue 13, item 12: the estimator's own figure for its no-slip assumption."""
+    import math
+
+    from tactile_cli.estimation.noslip import FrictionNeeded, contact_line_angle_rad, friction_needed
+
+    p = [[-0.015, 0.0], [0.015, 0.0]]
+    assert friction_needed(p, [[1.0, 0.0], [-1.0, 0.0]]) == pytest.approx(0.0, abs=1e-12)
+    tilt = math.radians(10.0)
+    normals = [[math.cos(tilt), math.sin(tilt)], [-1.0, 0.0]]
+    assert contact_line_angle_rad(p, normals) == pytest.approx(tilt)
+    assert friction_needed(p, normals) == pytest.approx(math.tan(tilt))
+    assert math.isnan(friction_needed([[0.0, 0.0], [0.0, 0.0]], normals))  # contacts coincide
+    assert friction_needed(p, [[-1.0, 0.0], [-1.0, 0.0]]) == math.inf  # f1 pushes away from f2
+    worst = FrictionNeeded()
+    assert math.isnan(worst.value)
+    for n in (normals, [[1.0, 0.0], [-1.0, 0.0]], [[math.nan, 0.0], [-1.0, 0.0]]):
+        worst.add(p, n)
+    assert worst.value == pytest.approx(math.tan(tilt))
+
+
+def test_a_slipping_run_is_flagged_and_a_rolling_one_is_not(tmp_path):
+    """Issue 13, item 12: an estimate 5 deg off the truth ended "orientation reached" without a
+    word. With too little friction the contacts slip and the rolling estimate goes wrong; the
+    summary, the warnings, the status metadata and ``fit`` now say what the grasp needed."""
+    import json
+    import math
+
+    from tactile_cli.estimation.noslip import friction_needed
+
+    low = tmp_path / "low.toml"
+    low.write_text("[plant]\nfriction = 0.12\n")
+    out = tmp_path / "slip.mcap"
+    result = invoke("simulate", "--plant", "ideal", "--config", low, "-q", "-o", out)
+    assert result.exit_code == 0, result.output
+    header = result.stdout.splitlines()[1]
+    assert "mu needed" in header
+    slipped = [line for line in result.stderr.splitlines() if "from the truth" in line]
+    assert slipped and all("they slipped" in line for line in slipped), result.stderr
+    status = read_metadata(out)["tactile.status"]
+    per_segment = [float(v) for v in status["friction_needed"].split(",")]
+    assert len(per_segment) == int(status["segments"])
+    assert max(per_segment) >= 0.9 * 0.12  # a slipping contact sits on the real friction cone
+    rec = read_recording(out)
+    for seg, value in enumerate(per_segment):  # the figure from the recorded steps alone
+        steps = [s for s in rec.steps if s.segment == seg and s.d_m == s.d_m]
+        assert value == pytest.approx(max(friction_needed(s.p_contact_w, s.normal_w) for s in steps), rel=1e-3)
+    fitted = invoke("fit", out, "--format", "json")
+    assert fitted.exit_code == 0
+    assert json.loads(fitted.stdout)["friction_needed"] == pytest.approx(max(per_segment), rel=1e-3)
+    assert "no-slip check" in invoke("fit", out).stdout
+
+    good = invoke("simulate", "--plant", "ideal", "-q", "-o", tmp_path / "good.mcap")
+    assert good.exit_code == 0 and "from the truth" not in good.stderr and "slip" not in good.stderr
+    for line in good.stdout.splitlines()[2:]:  # every segment ends within 2 deg of the truth
+        est, true = (float(v.rstrip("°")) for v in line.split()[6:8])
+        assert abs(est - true) < 2.0 and not math.isnan(float(line.split()[8]))

@@ -7,7 +7,7 @@ import math
 import click
 
 from ..options import run_config
-from ..views.summary import format_summary, reached
+from ..views.summary import format_summary, reached, slip_warnings
 from .common import (DataError, Progress, StopSignals, checked_output, config_values, exit_interrupted,
                      handle_errors, run_options, stdout_write, warn)
 
@@ -66,6 +66,8 @@ def simulate(config_file, output, force, quiet, **values):
     stdout_write(format_summary(summary, out))
     if not summary.segments:
         raise DataError(f"{summary.reason}; nothing to manipulate (recording {out})")
+    for text in slip_warnings(summary, config.plant.friction, config.controller.mu):
+        warn(text)
     done, ran = reached(summary)
     if done < len(config.protocol):
         warn(f"{len(config.protocol) - done} of {len(config.protocol)} protocol segments did not reach their target "

@@ -249,7 +249,10 @@ class Plant:
             shape = pymunk.Poly(body, verts)
         body.position = (float(pose[0]), float(pose[1]))
         body.angle = float(pose[2])
-        shape.friction = self.params.friction
+        # Chipmunk's contact friction is the product of both shapes' coefficients: the
+        # fingers carry the plant's pad-object coefficient, the object 1, so that the
+        # product is the coefficient itself
+        shape.friction = 1.0
         self.space.add(body, shape)
         return body, shape
 

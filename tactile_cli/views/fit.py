@@ -63,7 +63,8 @@ def fit_to_dict(report: FitReport) -> dict:
     the README's command-line contract); :class:`FitOutput` writes the iterations first."""
     r = report.result
     out = {"file": str(report.path), "method": r.method, "window": r.window,
-           "fingers": [finger_summary(r, i) for i in range(2)], "warnings": list(report.warnings)}
+           "fingers": [finger_summary(r, i) for i in range(2)], "friction_needed": r.friction_needed,
+           "warnings": list(report.warnings)}
     if report.truth is not None:
         out["truth"] = _evaluation(report.truth)
         out["methods"] = {m: _evaluation(ev) for m, ev in report.methods.items()}
@@ -114,6 +115,11 @@ def format_fit_table(report: FitReport) -> str:
         cx, cy = (v * 1e3 for v in f["center_o_m"])
         lines.append(f"{i + 1:6d}  iteration {f['fit_iteration']:<5d}  {fmt(f['radius_m'], '11.2f', 1e3)}"
                      f"  {fmt(f['curvature_per_m'], '15.2f')}  {f'({cx:.2f}, {cy:.2f})':>16}  {f['points']:8d}")
+    mu = r.friction_needed
+    if mu == mu:
+        lines += ["", f"no-slip check: the contacts needed mu >= {mu:.2f} (the contact line up to "
+                      f"{math.degrees(math.atan(mu)):.1f} deg from a pad normal; the controller assumes mu = "
+                      f"{r.params.mu:.2f}); the orientation estimate and the mapping assume rolling without slip"]
     if report.online is not None:
         o = report.online
         if not o.compared:

@@ -39,7 +39,11 @@ def format_info(data: dict, style: str = "text") -> str:
     lines.append(f"truth        {'yes (/truth/object_pose, /truth/contacts)' if d['truth'] else 'no'}")
     st = d["status"]
     lines.append("status       " + ("none (not made by simulate)" if st is None else
-                                    f"{st.get('reason', '?')}, {st.get('iterations', '?')} iterations"))
+                                    f"{st.get('reason', '?')}, {st.get('iterations', '?')} iterations"
+                                    + (f", {st['segments_reached']} of {st['segments']} segments reached their target"
+                                       if "segments_reached" in st and "segments" in st else "")
+                                    + (f", mu needed {st['friction_needed'].replace(',', ', ')} per segment"
+                                       if st.get("friction_needed") else "")))
     run = d["run"]
     if run:
         shown = ", ".join(f"{k.removeprefix('paper.')} = {run[k]}" for k in RUN_KEYS if k in run)

@@ -1,4 +1,9 @@
-"""The summary ``tactile simulate`` prints: the run, then one line per protocol segment."""
+"""The summary ``tactile simulate`` prints: the run, then one line per protocol segment.
+
+``mu needed`` is the friction the segment's contacts needed to roll without slip
+(:mod:`tactile_cli.estimation.noslip`); :func:`slip_warnings` compares it and the estimate
+with the simulation's truth.
+"""
 
 from __future__ import annotations
 
@@ -25,11 +30,38 @@ def format_summary(summary, path) -> str:
     lines = [f"{summary.object} (seed {summary.seed}): {summary.iterations} iterations, "
              f"{summary.sim_time_s:.1f} s simulated, {summary.reason}, {done} of {ran} segments reached their "
              f"target -> {path}",
-             "segment  target   curvatures  iterations  mean F [N]  var F [N^2]  gamma est  gamma true  termination"]
+             "segment  target   curvatures  iterations  mean F [N]  var F [N^2]  gamma est  gamma true  mu needed  "
+             "termination"]
     for s in summary.segments:
         lines.append(
             f"{s.segment + 1:7d}  {math.degrees(s.gamma_target_rad):+5.1f}°  {_mode(s):>11}"
             f"  {s.iterations:10d}  {s.mean_force_n:10.3f}  {s.force_variance_n2:11.5f}"
-            f"  {math.degrees(s.gamma_estimated_rad):+8.2f}°  {math.degrees(s.gamma_true_rad):+9.2f}°  {s.termination}"
+            f"  {math.degrees(s.gamma_estimated_rad):+8.2f}°  {math.degrees(s.gamma_true_rad):+9.2f}°"
+            f"  {s.friction_needed:9.2f}  {s.termination}"
         )
     return "\n".join(lines)
+
+
+#: an orientation estimate further than this from the truth at the end of a segment is
+#: reported: the largest error of the project's runs without slip is 0.9 deg (sdh2, the
+#: compliance compensation's under-turn, README Limitations)
+ESTIMATE_WARN_RAD = math.radians(2.0)
+
+
+def slip_warnings(summary, plant_friction: float, assumed_mu: float) -> list[str]:
+    """Warnings (simulation only: they read the truth) for segments whose estimate went wrong,
+    and for a grasp that needed more friction than the controller assumes."""
+    out = []
+    for s in summary.segments:
+        err = s.gamma_estimated_rad - s.gamma_true_rad
+        needed = s.friction_needed
+        if abs(err) > ESTIMATE_WARN_RAD:
+            why = (f"the contacts needed mu >= {needed:.2f} and the plant has {plant_friction:.2f}: they slipped"
+                   if needed >= 0.9 * plant_friction else
+                   f"the contacts needed mu >= {needed:.2f} of the plant's {plant_friction:.2f}")
+            out.append(f"segment {s.segment + 1}: the orientation estimate ends {math.degrees(err):+.1f} deg from "
+                       f"the truth ({why}; the estimator assumes rolling without slip)")
+        elif needed > assumed_mu:
+            out.append(f"segment {s.segment + 1}: the contacts needed mu >= {needed:.2f}, more than the "
+                       f"{assumed_mu:.2f} the controller assumes (--mu): on a real object they may slip")
+    return out
