@@ -24,7 +24,8 @@ names a unit):
 ``tactile.sensor``  the pad calibration: ``force_per_count_n``, ``texel_pitch_mm``,
                     ``cells_x``, ``cells_y``, ``max_count``, and the simulated sensor model
 ``tactile.hand``    the hand geometry, one key per :class:`~tactile_cli.hand.HandGeometry` field
-``tactile.status``  ``complete``, ``reason``, ``iterations``, ``sim_time_s``, ``segments``
+``tactile.status``  ``complete``, ``reason``, ``iterations``, ``sim_time_s``, ``segments``,
+                    ``segments_reached``, ``friction_needed`` (per segment, comma-separated)
 ================  =====================================================================
 """
 
