@@ -43,8 +43,8 @@ def format_summary(summary, path) -> str:
 
 
 #: an orientation estimate further than this from the truth at the end of a segment is
-#: reported: the largest error of the project's runs without slip is 0.9 deg (sdh2, the
-#: compliance compensation's under-turn, README Limitations)
+#: reported: the largest error of the sample recordings (no slip) is 1.4 deg (the egg; sdh2,
+#: the compliance compensation's under-turn, README Limitations)
 ESTIMATE_WARN_RAD = math.radians(2.0)
 
 
