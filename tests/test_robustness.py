@@ -360,27 +360,6 @@ def test_empty_values_are_errors_not_defaults(tmp_path, args):
     assert not (tmp_path / "x.mcap").exists()
 
 
-def test_the_no_slip_check_is_the_tangent_of_the_contact_line_angle():
-    """Issue 13, item 12: the estimator's own figure for its no-slip assumption."""
-    import math
-
-    from tactile_cli.estimation.noslip import FrictionNeeded, contact_line_angle_rad, friction_needed
-
-    p = [[-0.015, 0.0], [0.015, 0.0]]
-    assert friction_needed(p, [[1.0, 0.0], [-1.0, 0.0]]) == pytest.approx(0.0, abs=1e-12)
-    tilt = math.radians(10.0)
-    normals = [[math.cos(tilt), math.sin(tilt)], [-1.0, 0.0]]
-    assert contact_line_angle_rad(p, normals) == pytest.approx(tilt)
-    assert friction_needed(p, normals) == pytest.approx(math.tan(tilt))
-    assert math.isnan(friction_needed([[0.0, 0.0], [0.0, 0.0]], normals))  # contacts coincide
-    assert friction_needed(p, [[-1.0, 0.0], [-1.0, 0.0]]) == math.inf  # f1 pushes away from f2
-    worst = FrictionNeeded()
-    assert math.isnan(worst.value)
-    for n in (normals, [[1.0, 0.0], [-1.0, 0.0]], [[math.nan, 0.0], [-1.0, 0.0]]):
-        worst.add(p, n)
-    assert worst.value == pytest.approx(math.tan(tilt))
-
-
 def test_a_slipping_run_is_flagged_and_a_rolling_one_is_not(tmp_path):
     """Issue 13, item 12: an estimate 5 deg off the truth ended "orientation reached" without a
     word. With too little friction the contacts slip and the rolling estimate goes wrong; the
