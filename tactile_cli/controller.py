@@ -19,7 +19,7 @@ from dataclasses import dataclass, replace
 
 import numpy as np
 
-from .estimation.fits import FingerEstimate, estimate_curvature
+from .estimation.fits import FingerEstimate, estimate_curvature_pair
 from .estimation.rolling import gamma_rolling_increment
 from .geometry import NAN2, dot2, rotate
 from .hand import HandGeometry, contact_w, hand_ik_floats
@@ -90,10 +90,9 @@ def _finger_fit_record(est: FingerEstimate | None, used: bool, reason: str, cent
 
 def fit_fingers(obs: Observation, params: ControllerParams, method: str | None = None) -> tuple[FingerEstimate, ...]:
     """Each finger's curvature estimate over its window (E7, E8) and whether it is usable."""
-    method = method or params.fit_method
-    rule = params.usability
-    return tuple(estimate_curvature(method, i, obs.windows[i], obs.normal_windows[i], obs.p_mapped_o[i],
-                                    rotate(-obs.gamma_rad, obs.normal_w[i]), rule) for i in range(2))
+    normals_o = (rotate(-obs.gamma_rad, obs.normal_w[0]), rotate(-obs.gamma_rad, obs.normal_w[1]))
+    return estimate_curvature_pair(method or params.fit_method, obs.windows, obs.normal_windows, obs.p_mapped_o,
+                                   normals_o, params.usability)
 
 
 def step(

@@ -5,7 +5,8 @@ import math
 import numpy as np
 import pytest
 
-from tactile_cli.estimation.rolling import fit_normal_rate, gamma_rolling_increment, normal_angle_o
+from tactile_cli.estimation.rolling import (fit_normal_rate, fit_normal_rate_pair, gamma_rolling_increment,
+                                            normal_angle_o)
 from tactile_cli.hand import HandGeometry, finger_ik, hand_contacts_w, pad_point_w
 
 HAND = HandGeometry()
@@ -124,3 +125,32 @@ def test_normal_rate_fit_keeps_the_bits_of_the_ndarray_methods():
         sigma = math.sqrt(float(resid @ resid) / max(n - 2, 1))
         assert fit.curvature_per_m == -slope and fit.arc_span_rad == abs(slope) * span
         assert fit.rms_m == sigma * span / 2 and fit.curvature_std_per_m == sigma / math.sqrt(float(sc @ sc))
+
+
+def _same_fit(a, b):
+    """Two CircleFits field by field, floats and arrays to the bit."""
+    assert (a.ok, a.reason, a.method, a.n_points) == (b.ok, b.reason, b.method, b.n_points)
+    for name in ("curvature_per_m", "rms_m", "curvature_std_per_m", "arc_span_rad", "anchor_m", "normal"):
+        x, y = np.asarray(getattr(a, name), dtype=float), np.asarray(getattr(b, name), dtype=float)
+        assert x.shape == y.shape and x.tobytes() == y.tobytes(), name
+
+
+def test_normal_rate_fit_of_both_fingers_is_the_fit_of_each():
+    """fit_normal_rate_pair gives fit_normal_rate finger by finger, to the bit: random windows
+    of every length, short rolls on either finger, non-finite rows, windows of unequal length."""
+    rng = np.random.default_rng(23)
+    for trial in range(1500):
+        n = int(rng.integers(0, 40))
+        windows = []
+        for _ in range(2):
+            w = np.c_[rng.normal(0.02, 10 ** rng.uniform(-5, -2), n), rng.normal(0.0, 10 ** rng.uniform(-4, 0), n)]
+            if n and rng.random() < 0.05:
+                w[rng.integers(n), rng.integers(2)] = rng.choice([math.nan, math.inf])
+            windows.append(w)
+        if trial % 50 == 0 and n > 3:
+            windows[1] = windows[1][1:]
+        contacts = rng.normal(0.0, 0.01, (2, 2))
+        normals = rng.normal(0.0, 1.0, (2, 2))
+        pair = fit_normal_rate_pair(windows, contacts, normals)
+        for i in range(2):
+            _same_fit(pair[i], fit_normal_rate(windows[i], i, contacts[i], normals[i]))

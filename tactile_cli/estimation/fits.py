@@ -23,7 +23,7 @@ import numpy as np
 from .algebraic import fit_hyper
 from .circle import CircleFit
 from .geometric import fit_geometric
-from .rolling import fit_normal_rate
+from .rolling import fit_normal_rate, fit_normal_rate_pair
 from .tangent import fit_tangent
 
 #: fits of a window of points (the paper's "circular regression" is one of the free ones)
@@ -155,3 +155,15 @@ def estimate_curvature(method: str, finger: int, points_o, normal_window, contac
         # contact_std_m=None: the contact is the newest (noisy) mapped point; count its error
         fit = fit_circle(points_o, method, contact_m=contact_o, normal=normal_o, contact_std_m=None)
     return usable_radius(fit, rule, normal_o, contact_o)
+
+
+def estimate_curvature_pair(method: str, points_o, normal_windows, contacts_o, normals_o,
+                            rule: UsabilityRule) -> tuple[FingerEstimate, FingerEstimate]:
+    """:func:`estimate_curvature` of both fingers (f1, f2), each argument a pair of the
+    per-finger ones; ``rolling`` fits both fingers in one pass (:func:`fit_normal_rate_pair`,
+    the same numbers)."""
+    if method != "rolling":
+        return tuple(estimate_curvature(method, i, points_o[i], normal_windows[i], contacts_o[i], normals_o[i], rule)
+                     for i in range(2))
+    fits = fit_normal_rate_pair(normal_windows, contacts_o, normals_o)
+    return tuple(usable_radius(fits[i], rule, normals_o[i], contacts_o[i]) for i in range(2))

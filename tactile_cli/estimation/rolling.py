@@ -98,8 +98,53 @@ def fit_normal_rate(window, finger: int, contact_o, normal_o, min_span_m: float 
     resid = phi_c - slope * sc
     dof = max(n - 2, 1)
     sigma = math.sqrt(float(resid @ resid) / dof)
+    return _rate_fit(finger, n, span, slope, sxx, sigma, contact_o, normal_o)
+
+
+def _rate_fit(finger: int, n: int, span: float, slope: float, sxx: float, sigma: float, contact_o,
+              normal_o) -> CircleFit:
+    """The :class:`CircleFit` of :func:`fit_normal_rate` from its slope and statistics."""
     kappa = -FINGER_SIGN[finger] * slope
-    normal = np.asarray(normal_o, dtype=float)
-    normal = normal / math.hypot(*normal)
-    return CircleFit(True, "", "rolling", kappa, np.asarray(contact_o, dtype=float).copy(), normal,
+    nx, ny = np.asarray(normal_o, dtype=float).tolist()
+    norm = math.hypot(nx, ny)
+    return CircleFit(True, "", "rolling", kappa, np.array(contact_o, dtype=float), np.array((nx / norm, ny / norm)),
                      sigma * span / 2, sigma / math.sqrt(sxx), abs(kappa) * span, n)
+
+
+def fit_normal_rate_pair(windows, contacts_o, normals_o, min_span_m: float = 0.5e-3) -> tuple[CircleFit, CircleFit]:
+    """:func:`fit_normal_rate` of both fingers, ``(fit f1, fit f2)``: the same numbers in about
+    half the numpy calls (each call's fixed cost is most of a 30-row fit's time).
+
+    The four columns (s and phi of each finger) are stacked as the rows of one C-ordered (4, n)
+    array, so that one reduction along its rows sums each column with the pairwise summation
+    a one-dimensional ``np.add.reduce`` uses (a reduction over the rows of an (n, 4) array would
+    add them one after the other: other bits); the centred rows are contiguous vectors, whose dot
+    products go to the same BLAS kernel as the single fit's. Windows of different lengths, with
+    fewer than 3 rows or with a non-finite value take :func:`fit_normal_rate` finger by finger.
+    """
+    w1, w2 = (np.asarray(w, dtype=float) for w in windows)
+    n = len(w1)
+    if n < 3 or w1.shape != (n, 2) or w2.shape != (n, 2):
+        return tuple(fit_normal_rate(windows[i], i, contacts_o[i], normals_o[i], min_span_m) for i in range(2))
+    rows = np.empty((4, n))  # s1, phi1, s2, phi2
+    rows[:2] = w1.T
+    rows[2:] = w2.T
+    if not np.isfinite(rows).all():
+        return tuple(fit_normal_rate(windows[i], i, contacts_o[i], normals_o[i], min_span_m) for i in range(2))
+    high, low = np.maximum.reduce(rows, axis=1).tolist(), np.minimum.reduce(rows, axis=1).tolist()
+    centred = rows - (np.add.reduce(rows, axis=1) / n)[:, None]  # each column minus its mean, as in the single fit
+    dof = max(n - 2, 1)
+    fits = []
+    for finger in range(2):
+        span = high[2 * finger] - low[2 * finger]
+        if span < min_span_m:
+            fits.append(CircleFit(False, f"rolled span {span * 1e3:.2f} mm too short", "rolling", math.nan, NAN2,
+                                  NAN2, math.nan, math.nan, math.nan, n))
+            continue
+        sc, phi_c = centred[2 * finger], centred[2 * finger + 1]
+        sxx = float(sc @ sc)
+        slope = float(sc @ phi_c) / sxx
+        resid = phi_c - slope * sc
+        sigma = math.sqrt(float(resid @ resid) / dof)
+        fits.append(_rate_fit(finger, n, span, slope, sxx, sigma, contacts_o[finger], normals_o[finger]))
+    return fits[0], fits[1]
