@@ -11,6 +11,7 @@ from __future__ import annotations
 import json
 import math
 from dataclasses import dataclass
+from functools import cached_property
 from pathlib import Path
 
 import numpy as np
@@ -81,9 +82,16 @@ class ObjectSpec:
             if abs(x) > a - r and abs(y) > b - r:
                 return r
             return math.inf
-        verts = self.outline()
-        d = np.hypot(*(verts - [x, y]).T)
-        return 0.0 if d.min() < 0.5e-3 else math.inf
+        verts = self._vertices_xy
+        d = np.hypot(verts[0] - x, verts[1] - y)  # the distance of each vertex to the point
+        return 0.0 if np.minimum.reduce(d) < 0.5e-3 else math.inf
+
+    @cached_property
+    def _vertices_xy(self) -> np.ndarray:
+        """The polygon's vertices as two rows, x and y (m), read-only (computed once)."""
+        xy = np.ascontiguousarray(self.outline().T)
+        xy.setflags(write=False)
+        return xy
 
 
 def _polygon_area(v: np.ndarray) -> float:

@@ -86,14 +86,22 @@ class TexelCounts:
     def _counts(self, loads: np.ndarray, rng: np.random.Generator | None) -> np.ndarray:
         """Counts from row loads (N), (13,) or (2, 13) (the noise drawn pad after pad)."""
         m = self.model
-        per_cell = loads / self.cells
-        ideal = np.where(self.mask, per_cell[..., None], 0.0) / self.force_per_count
+        shape = loads.shape + self.mask.shape[1:]
+        # each row's count per sensitive cell, broadcast over the row's cells: a sensitive cell
+        # gets what np.where(mask, per_cell, 0) / force_per_count gave it, and what an
+        # insensitive one gets is set to 0 at the end (whatever its noise)
+        ideal = (loads / self.cells)[..., None] / self.force_per_count
         if rng is not None and m.noise_counts > 0:
-            ideal = ideal + rng.normal(0.0, m.noise_counts, size=ideal.shape)
-        counts = np.rint(ideal, out=ideal)
+            counts = rng.normal(0.0, m.noise_counts, size=shape)  # the same draws, in the same order
+            np.add(counts, ideal, out=counts)  # ideal + noise (IEEE addition commutes: the same sums)
+        else:
+            counts = np.empty(shape)
+            counts[...] = ideal
+        np.rint(counts, out=counts)
         np.minimum(np.maximum(counts, 0, out=counts), MAX_COUNT, out=counts)  # np.clip(counts, 0, MAX_COUNT)
-        counts[counts < m.floor_counts] = 0
-        counts[..., self.insensitive] = 0
+        zero = counts < m.floor_counts
+        zero |= self.insensitive
+        np.copyto(counts, 0.0, where=zero)
         return counts.astype(np.int16)
 
 
@@ -131,8 +139,9 @@ def row_loads_pair(edges: RowEdges, spread_m: float, contacts1, contacts2) -> np
     elif n1 == 0:
         loads[1] = share @ sf[:, 1]
     else:
-        loads[0] = np.ascontiguousarray(share[:, :n1]) @ np.array(sf1, dtype=float)[:, 1]
-        loads[1] = np.ascontiguousarray(share[:, n1:]) @ np.array(sf2, dtype=float)[:, 1]
+        # the forces as the columns of their own arrays would be: strided views of the same stride
+        loads[0] = np.ascontiguousarray(share[:, :n1]) @ sf[:n1, 1]
+        loads[1] = np.ascontiguousarray(share[:, n1:]) @ sf[n1:, 1]
     return loads
 
 
