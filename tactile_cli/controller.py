@@ -83,10 +83,20 @@ def _finger_fit_record(est: FingerEstimate | None, used: bool, reason: str, cent
     return FingerFit(
         bool(fit.ok), used, reason, float(fit.radius_m) if fit.ok else math.nan,
         float(fit.curvature_per_m) if fit.ok else math.nan,
-        np.asarray(fit.center_m, dtype=float) if fit.ok else NAN2,
+        _center(fit) if fit.ok else NAN2,
         np.asarray(center_w, dtype=float), float(fit.rms_m), float(fit.curvature_std_per_m),
         float(fit.arc_span_rad), int(fit.n_points),
     )
+
+def _center(fit) -> np.ndarray:
+    """``fit.center_m`` (anchor + normal / curvature, NaN for a line) computed on floats: the
+    same two divisions and additions as numpy's on the (2,) arrays, without their call costs."""
+    k = fit.curvature_per_m
+    if k == 0.0:
+        return np.array([math.nan, math.nan])
+    (ax, ay), (nx, ny) = np.asarray(fit.anchor_m, dtype=float).tolist(), np.asarray(fit.normal, dtype=float).tolist()
+    return np.array((ax + nx / k, ay + ny / k))
+
 
 def fit_fingers(obs: Observation, params: ControllerParams, method: str | None = None) -> tuple[FingerEstimate, ...]:
     """Each finger's curvature estimate over its window (E7, E8) and whether it is usable."""

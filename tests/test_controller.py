@@ -261,3 +261,22 @@ def test_a_friction_stop_never_reads_as_a_contradiction():
         if not ok:
             a, limit = (float(x.split(" deg")[0]) for x in why.split(" at ")[1].split(" > atan(mu) = "))
             assert a > limit, why
+
+
+def test_fit_record_centre_on_floats_is_the_fits_centre_to_the_bit():
+    """controller._center gives CircleFit.center_m (anchor + normal / k on arrays), NaN for a line."""
+    import math as _math
+
+    import numpy as _np
+
+    from tactile_cli.controller import _center
+    from tactile_cli.estimation.circle import CircleFit
+
+    rng = _np.random.default_rng(5)
+    for _ in range(2000):
+        k = float(rng.choice([0.0, 1.0, -1.0]) * 10 ** rng.uniform(-3, 3))
+        anchor, normal = rng.normal(0.0, 10 ** rng.uniform(-4, 0), 2), rng.normal(0.0, 1.0, 2)
+        fit = CircleFit(True, "", "rolling", k, anchor, normal, 0.0, 0.0, 0.0, 3)
+        got, expected = _center(fit), fit.center_m
+        assert got.shape == (2,) and got.tobytes() == _np.asarray(expected, dtype=float).tobytes()
+        assert (k == 0.0) == _math.isnan(got[0])
