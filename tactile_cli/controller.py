@@ -22,7 +22,7 @@ import numpy as np
 from .estimation.fits import FingerEstimate, estimate_curvature_pair
 from .estimation.rolling import gamma_rolling_increment
 from .geometry import NAN2, dot2, rotate
-from .hand import HandGeometry, contact_w, hand_ik_floats
+from .hand import HandGeometry, contact_w_at, hand_ik_at, profile_point
 from .outcomes import Stop, Termination
 from .pad import PadLayout, pad_contact
 from .params import ControllerParams
@@ -181,9 +181,10 @@ def step(
 
     # line 15: IK of the pad points in contact now
     s1, s2 = obs.s_m.tolist()
+    local1, local2 = profile_point(hand, s1), profile_point(hand, s2)  # the contacts' pad points (IK, friction)
     (t1x, t1y), (t2x, t2y) = p_target
-    q_target, reachable, ik_reason = hand_ik_floats(hand, t1x, t1y, t2x, t2y, s1, s2,
-                                                    np.asarray(meas.joints_rad, dtype=float).tolist())
+    q_target, reachable, ik_reason = hand_ik_at(hand, t1x, t1y, t2x, t2y, local1, local2,
+                                                np.asarray(meas.joints_rad, dtype=float).tolist())
 
     # line 16: the four termination conditions (E9), in a fixed order
     abs_eps = abs(eps_o)
@@ -203,7 +204,7 @@ def step(
     elif not reachable:
         stop = Stop(Termination.WORKSPACE, ik_reason)
     else:
-        friction_ok, friction_why = _friction_floats(hand, q_target, s1, s2, params.mu)
+        friction_ok, friction_why = _friction_at(hand, q_target, local1, local2, params.mu)
         if not friction_ok:
             stop = Stop(Termination.FRICTION, friction_why)
     if stop is None and target.max_iterations is not None and seg_iterations >= target.max_iterations:
@@ -243,8 +244,13 @@ def friction_check(hand: HandGeometry, q_target, s, mu: float) -> tuple[bool, st
 
 def _friction_floats(hand: HandGeometry, q, s1: float, s2: float, mu: float) -> tuple[bool, str]:
     """:func:`friction_check` on floats: joints (4,), pad coordinates of f1 and f2."""
-    p1x, p1y, n1x, n1y = contact_w(hand, 0, q[0], q[1], s1)
-    p2x, p2y, n2x, n2y = contact_w(hand, 1, q[2], q[3], s2)
+    return _friction_at(hand, q, profile_point(hand, s1), profile_point(hand, s2), mu)
+
+
+def _friction_at(hand: HandGeometry, q, local1, local2, mu: float) -> tuple[bool, str]:
+    """:func:`_friction_floats` of the contacts' pad points (``profile_point`` of s1 and s2)."""
+    p1x, p1y, n1x, n1y = contact_w_at(hand, 0, q[0], q[1], local1)
+    p2x, p2y, n2x, n2y = contact_w_at(hand, 1, q[2], q[3], local2)
     lx, ly = p2x - p1x, p2y - p1y
     norm = math.hypot(lx, ly)
     if not norm > 0:

@@ -180,12 +180,19 @@ def contact_w(geom: HandGeometry, finger: int, b: float, c: float, s: float) -> 
     Returns ``(px, py, nx, ny)``: the point in W (m) and the inward normal (the pad's outward
     surface normal, pointing into a touching object). :func:`pad_point_w` as plain floats.
     """
+    return contact_w_at(geom, finger, b, c, profile_point(geom, s))
+
+
+def contact_w_at(geom: HandGeometry, finger: int, b: float, c: float,
+                 local: tuple[float, float, float, float]) -> tuple[float, float, float, float]:
+    """:func:`contact_w` of the pad point ``local = profile_point(geom, s)`` (for a caller that
+    needs the same ``s`` at several joint angles: the profile is evaluated once)."""
     sigma = FINGER_SIGN[finger]
     a = b + c
     sa, ca = math.sin(a), math.cos(a)
     bx = 0.0 if finger == 0 else geom.base_distance_m
     j2x, j2y = bx + geom.l1_m * sigma * math.sin(b), geom.l1_m * math.cos(b)
-    x, y, nx, ny = profile_point(geom, s)
+    x, y, nx, ny = local
     return (j2x + x * sigma * sa + y * sigma * ca, j2y + x * ca - y * sa,
             nx * sigma * sa + ny * sigma * ca, nx * ca - ny * sa)
 
@@ -283,8 +290,15 @@ def finger_ik_floats(geom: HandGeometry, finger: int, tx: float, ty: float, s: f
     ``b, c`` are NaN when the target is outside the finger's workspace (error: the gap, m).
     Without ``error`` the FK check of a solution is skipped (``error_m`` NaN).
     """
+    return finger_ik_at(geom, finger, tx, ty, profile_point(geom, s), q_near, error)
+
+
+def finger_ik_at(geom: HandGeometry, finger: int, tx: float, ty: float, local: tuple[float, float, float, float],
+                 q_near: tuple[float, float] | None = None,
+                 error: bool = True) -> tuple[float, float, bool, str, float]:
+    """:func:`finger_ik_floats` of the pad point ``local = profile_point(geom, s)``."""
     sigma = FINGER_SIGN[finger]
-    px, py, _, _ = profile_point(geom, s)
+    px, py = local[0], local[1]
     length = math.hypot(px, py)
     delta = math.atan2(py, px)
     bx = 0.0 if finger == 0 else geom.base_distance_m
@@ -312,7 +326,7 @@ def finger_ik_floats(geom: HandGeometry, finger: int, tx: float, ty: float, s: f
         b, c = max(pool, key=lambda bc: bc[1])
     err = math.nan
     if error:
-        fx, fy, _, _ = contact_w(geom, finger, b, c, s)
+        fx, fy, _, _ = contact_w_at(geom, finger, b, c, local)
         err = float(np.hypot((fx - rel_x) - bx, fy - ty))  # numpy's hypot, as always (math.hypot rounds otherwise)
     if not allowed:
         return b, c, False, f"finger {finger + 1} needs joints outside their limits", err
@@ -331,8 +345,14 @@ def hand_ik(geom: HandGeometry, targets_w, s_m, q_near=None):
 def hand_ik_floats(geom: HandGeometry, t1x: float, t1y: float, t2x: float, t2y: float, s1: float, s2: float,
                    q_near=None) -> tuple[tuple[float, float, float, float], bool, str]:
     """:func:`hand_ik` on floats: targets of f1 and f2 in W (m), pad coordinates (m), ``q_near`` (4,)."""
-    b1, c1, ok1, why1, _ = finger_ik_floats(geom, 0, t1x, t1y, s1, None if q_near is None else q_near[0:2], False)
-    b2, c2, ok2, why2, _ = finger_ik_floats(geom, 1, t2x, t2y, s2, None if q_near is None else q_near[2:4], False)
+    return hand_ik_at(geom, t1x, t1y, t2x, t2y, profile_point(geom, s1), profile_point(geom, s2), q_near)
+
+
+def hand_ik_at(geom: HandGeometry, t1x: float, t1y: float, t2x: float, t2y: float, local1, local2,
+               q_near=None) -> tuple[tuple[float, float, float, float], bool, str]:
+    """:func:`hand_ik_floats` of the pad points ``local1``, ``local2`` (``profile_point`` of s1, s2)."""
+    b1, c1, ok1, why1, _ = finger_ik_at(geom, 0, t1x, t1y, local1, None if q_near is None else q_near[0:2], False)
+    b2, c2, ok2, why2, _ = finger_ik_at(geom, 1, t2x, t2y, local2, None if q_near is None else q_near[2:4], False)
     reason = "; ".join(r for r in (why1, why2) if r)
     return (b1, c1, b2, c2), (ok1 and ok2), reason
 
@@ -347,8 +367,13 @@ def pad_jacobian(geom: HandGeometry, finger: int, q_rad, s_m: float) -> np.ndarr
 
 
 def _jacobian(geom: HandGeometry, finger: int, b: float, c: float, s: float):
+    return _jacobian_at(geom, finger, b, c, profile_point(geom, s))
+
+
+def _jacobian_at(geom: HandGeometry, finger: int, b: float, c: float, local):
+    """:func:`pad_jacobian` as nested tuples, of the pad point ``local = profile_point(geom, s)``."""
     sigma = FINGER_SIGN[finger]
-    x, y, _, _ = profile_point(geom, s)
+    x, y = local[0], local[1]
     length, delta = math.hypot(x, y), math.atan2(y, x)
     e = b + c + delta
     d_e = (length * sigma * math.cos(e), -length * math.sin(e))
@@ -378,12 +403,25 @@ def deflected_joints_floats(geom: HandGeometry, q, s, forces, normals, stiffness
     ``J^T f`` stays a numpy product: its BLAS kernel may fuse multiply and add, and the
     result must keep its bits.
     """
+    return deflected_joints_at(geom, q, (profile_point(geom, s[0]), profile_point(geom, s[1])), forces, normals,
+                               np.asarray(stiffness, dtype=float).reshape(2).tolist())
+
+
+def deflected_joints_at(geom: HandGeometry, q, local, forces, normals, stiffness) -> tuple[float, float, float, float]:
+    """:func:`deflected_joints_floats` of the pad points ``local`` (``profile_point`` of each
+    contact, f1 and f2) with ``stiffness`` as two floats (N m/rad).
+
+    ``J^T f`` is numpy's product of the C-ordered (2, 2) Jacobian's transpose and the force, as
+    always (the same BLAS kernel); the division by the stiffness is the same on floats.
+    """
     out = list(q)
+    k_prox, k_dist = float(stiffness[0]), float(stiffness[1])
     for i in range(2):
         force = -forces[i]
         f = np.array((force * normals[2 * i], force * normals[2 * i + 1]))
-        jac = np.array(_jacobian(geom, i, q[2 * i], q[2 * i + 1], s[i]))
-        tb, tc = ((jac.T @ f) / stiffness).tolist()
-        out[2 * i] += tb
-        out[2 * i + 1] += tc
+        (j00, j01), (j10, j11) = _jacobian_at(geom, i, q[2 * i], q[2 * i + 1], local[i])
+        jac = np.array((j00, j01, j10, j11)).reshape(2, 2)
+        tb, tc = (jac.T @ f).tolist()
+        out[2 * i] += tb / k_prox
+        out[2 * i + 1] += tc / k_dist
     return tuple(out)

@@ -24,7 +24,7 @@ from .estimation.mapping import map_contacts_floats
 from .estimation.rolling import normal_angle_o, rolling_increment_floats
 from .estimation.window import push_window
 from .geometry import sum2
-from .hand import HandGeometry, contact_w, deflected_joints_floats
+from .hand import HandGeometry, contact_w_at, deflected_joints_at, profile_point
 from .outcomes import Stop, Termination
 from .pad import PadLayout, pad_reading
 from .params import ControllerParams
@@ -115,8 +115,9 @@ def observe(state: ControllerState, meas: Measurement, params: ControllerParams,
         lost = " and ".join(f"pad {i + 1}" for i, c in enumerate((in1, in2)) if not c)
         return state, Stop(Termination.CONTACT_LOST, f"no contact on {lost}")
     s = (s1, s2)
-    p1x, p1y, n1x, n1y = contact_w(hand, 0, q[0], q[1], s1)
-    p2x, p2y, n2x, n2y = contact_w(hand, 1, q[2], q[3], s2)
+    local = (profile_point(hand, s1), profile_point(hand, s2))  # the contacts' pad points, link frame
+    p1x, p1y, n1x, n1y = contact_w_at(hand, 0, q[0], q[1], local[0])
+    p2x, p2y, n2x, n2y = contact_w_at(hand, 1, q[2], q[3], local[1])
     lx, ly = p2x - p1x, p2y - p1y
     d = math.hypot(lx, ly)  # Eq. (1)
     if not (math.isfinite(d) and d > 1e-4):
@@ -124,10 +125,9 @@ def observe(state: ControllerState, meas: Measurement, params: ControllerParams,
     theta = math.atan2(ly, lx)
 
     # the links under load (compliance compensation): where the contacts really are
-    q_link = deflected_joints_floats(hand, q, s, (f1, f2), (n1x, n1y, n2x, n2y),
-                                    np.asarray(params.joint_stiffness_nm_per_rad, dtype=float))
-    a1x, a1y, m1x, m1y = contact_w(hand, 0, q_link[0], q_link[1], s1)
-    a2x, a2y, m2x, m2y = contact_w(hand, 1, q_link[2], q_link[3], s2)
+    q_link = deflected_joints_at(hand, q, local, (f1, f2), (n1x, n1y, n2x, n2y), params.joint_stiffness_nm_per_rad)
+    a1x, a1y, m1x, m1y = contact_w_at(hand, 0, q_link[0], q_link[1], local[0])
+    a2x, a2y, m2x, m2y = contact_w_at(hand, 1, q_link[2], q_link[3], local[1])
     llx, lly = a2x - a1x, a2y - a1y
     d_link = math.hypot(llx, lly)
     theta_link = math.atan2(lly, llx)

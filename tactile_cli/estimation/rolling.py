@@ -22,7 +22,7 @@ import math
 import numpy as np
 
 from ..geometry import NAN2, dot2
-from ..hand import FINGER_SIGN, HandGeometry, contact_w
+from ..hand import FINGER_SIGN, HandGeometry, contact_w_at, profile_point
 from .circle import CircleFit
 
 
@@ -40,10 +40,11 @@ def gamma_rolling_increment(hand: HandGeometry, q_prev, q, s_prev, s) -> float:
 def rolling_increment_floats(hand: HandGeometry, q_prev, q, s_prev, s) -> float:
     """:func:`gamma_rolling_increment` on floats: joints (4,), pad coordinates (2,) as sequences."""
     m1, m2 = 0.5 * (s_prev[0] + s[0]), 0.5 * (s_prev[1] + s[1])
-    a1x, a1y, _, _ = contact_w(hand, 0, q_prev[0], q_prev[1], m1)
-    a2x, a2y, _, _ = contact_w(hand, 1, q_prev[2], q_prev[3], m2)
-    b1x, b1y, _, _ = contact_w(hand, 0, q[0], q[1], m1)
-    b2x, b2y, _, _ = contact_w(hand, 1, q[2], q[3], m2)
+    local1, local2 = profile_point(hand, m1), profile_point(hand, m2)  # each pad point once, at both samples
+    a1x, a1y, _, _ = contact_w_at(hand, 0, q_prev[0], q_prev[1], local1)
+    a2x, a2y, _, _ = contact_w_at(hand, 1, q_prev[2], q_prev[3], local2)
+    b1x, b1y, _, _ = contact_w_at(hand, 0, q[0], q[1], local1)
+    b2x, b2y, _, _ = contact_w_at(hand, 1, q[2], q[3], local2)
     dpx, dpy = (b2x - a2x) - (b1x - a1x), (b2y - a2y) - (b1y - a1y)
     lx, ly = 0.5 * ((b2x - b1x) + (a2x - a1x)), 0.5 * ((b2y - b1y) + (a2y - a1y))
     return (lx * dpy - ly * dpx) / dot2(lx, ly, lx, ly)

@@ -4,6 +4,8 @@ from __future__ import annotations
 
 import numpy as np
 
+_FLOAT = np.dtype(float)  # numpy's one native float64 dtype (a window in another dtype or byte order is converted)
+
 
 def push_window(window_m: np.ndarray, point_m: np.ndarray, size: int) -> np.ndarray:
     """Append a point to a sliding window of the last ``size`` points.
@@ -28,7 +30,7 @@ def push_window(window_m: np.ndarray, point_m: np.ndarray, size: int) -> np.ndar
         raise ValueError(f"window size must be >= 1, got {size}")
     # E7: a sliding window of the last `size` mapped points (m = 30 in the paper's runs)
     win = window_m
-    if not (type(win) is np.ndarray and win.dtype == float and win.shape[1:] == (2,)):  # else no conversion needed
+    if not (type(win) is np.ndarray and win.dtype is _FLOAT and win.shape[1:] == (2,)):  # else no conversion needed
         win = np.asarray(window_m, dtype=float).reshape(-1, 2)
     if not (type(point_m) is tuple and len(point_m) == 2):
         point_m = np.asarray(point_m, dtype=float).reshape(2)
