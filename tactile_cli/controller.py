@@ -21,7 +21,7 @@ import numpy as np
 
 from .estimation.fits import FingerEstimate, estimate_curvature_pair
 from .estimation.rolling import gamma_rolling_increment
-from .geometry import NAN2, dot2, rotate
+from .geometry import NAN2, dot2
 from .hand import HandGeometry, contact_w_at, hand_ik_at, profile_point
 from .outcomes import Stop, Termination
 from .pad import PadLayout, pad_contact
@@ -100,7 +100,9 @@ def _center(fit) -> np.ndarray:
 
 def fit_fingers(obs: Observation, params: ControllerParams, method: str | None = None) -> tuple[FingerEstimate, ...]:
     """Each finger's curvature estimate over its window (E7, E8) and whether it is usable."""
-    normals_o = (rotate(-obs.gamma_rad, obs.normal_w[0]), rotate(-obs.gamma_rad, obs.normal_w[1]))
+    (n1x, n1y), (n2x, n2y) = obs.normal_w.tolist()
+    c, s = math.cos(-obs.gamma_rad), math.sin(-obs.gamma_rad)  # geometry.rotate(-gamma, n) of each, on floats
+    normals_o = (np.array((c * n1x - s * n1y, s * n1x + c * n1y)), np.array((c * n2x - s * n2y, s * n2x + c * n2y)))
     return estimate_curvature_pair(method or params.fit_method, obs.windows, obs.normal_windows, obs.p_mapped_o,
                                    normals_o, params.usability)
 

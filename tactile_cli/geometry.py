@@ -44,8 +44,10 @@ def dot2(ax: float, ay: float, bx: float, by: float) -> float:
     Not ``ax * bx + ay * by``: numpy hands a dot product to its BLAS, whose kernel may fuse
     the multiply and the add (one rounding instead of two). The controller's results were
     defined by that product; this keeps their bits while the rest of the arithmetic is on floats.
+    (``ndarray.dot`` of two 1-D arrays is the inner product of ``@``, numpy's one dot kernel,
+    with less of the generalised ufunc's per-call cost.)
     """
-    return float(np.array((ax, ay)) @ np.array((bx, by)))
+    return float(np.array((ax, ay)).dot(np.array((bx, by))))
 
 
 def sum2(a: float, b: float) -> float:

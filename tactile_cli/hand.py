@@ -313,17 +313,22 @@ def finger_ik_at(geom: HandGeometry, finger: int, tx: float, ty: float, local: t
         gap = math.sqrt(dist2) - (l1 + length) if cos_c > 1 else abs(l1 - length) - math.sqrt(dist2)
         return math.nan, math.nan, False, f"target {gap * 1e3:.2f} mm outside the reach of finger {finger + 1}", gap
     candidates = []
-    for c_eff in (math.acos(cos_c), -math.acos(cos_c)):
-        b = _wrap(math.atan2(r, z) - math.atan2(length * math.sin(c_eff), l1 + length * math.cos(c_eff)))
+    elbow, heading = math.acos(cos_c), math.atan2(r, z)
+    for c_eff in (elbow, -elbow):
+        b = _wrap(heading - math.atan2(length * math.sin(c_eff), l1 + length * math.cos(c_eff)))
         c = _wrap(c_eff - delta)
         candidates.append((b, c))
     allowed = [bc for bc in candidates if _within(geom, *bc)]
     pool = allowed or candidates
-    if q_near is not None:
-        qb, qc = q_near
-        b, c = min(pool, key=lambda bc: (bc[0] - qb) ** 2 + (bc[1] - qc) ** 2)
-    else:
-        b, c = max(pool, key=lambda bc: bc[1])
+    b, c = pool[0]
+    if len(pool) == 2:  # what min() / max() with these keys pick: the first one unless the second is better
+        b2, c2 = pool[1]
+        if q_near is not None:
+            qb, qc = q_near
+            if (b2 - qb) ** 2 + (c2 - qc) ** 2 < (b - qb) ** 2 + (c - qc) ** 2:
+                b, c = b2, c2
+        elif c2 > c:
+            b, c = b2, c2
     err = math.nan
     if error:
         fx, fy, _, _ = contact_w_at(geom, finger, b, c, local)

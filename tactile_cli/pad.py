@@ -84,4 +84,4 @@ def pad_reading(counts, layout: PadLayout, threshold_n: float) -> tuple[bool, fl
     total = float(rows.sum())
     if not (total >= threshold_n and total > 0):  # also catches nan
         return False, total if math.isfinite(total) else 0.0, math.nan
-    return True, total, float(rows @ layout.row_s_m) / total
+    return True, total, float(rows.dot(layout.row_s_m)) / total  # the inner product of `rows @ row_s_m`

@@ -10,6 +10,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import asdict, dataclass, replace
+from functools import cached_property
 from typing import Any
 
 from .errors import ParameterError
@@ -191,9 +192,10 @@ class ControllerParams:
         if self.min_fit_radius_m >= self.max_fit_radius_m:
             raise ParameterError("min_fit_radius_mm", "min_fit_radius_m must be smaller than max_fit_radius_m")
 
-    @property
+    @cached_property
     def usability(self) -> UsabilityRule:
-        """The rule that decides whether a fitted radius is used in stage 2 (E8)."""
+        """The rule that decides whether a fitted radius is used in stage 2 (E8); made once
+        (the parameters are frozen)."""
         return UsabilityRule(self.min_fit_radius_m, self.max_fit_radius_m, self.max_fit_rms_m,
                              self.max_curvature_rel_std)
 

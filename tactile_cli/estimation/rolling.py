@@ -143,9 +143,9 @@ def fit_normal_rate_pair(windows, contacts_o, normals_o, min_span_m: float = 0.5
                                   NAN2, math.nan, math.nan, math.nan, n))
             continue
         sc, phi_c = centred[2 * finger], centred[2 * finger + 1]
-        sxx = float(sc @ sc)
-        slope = float(sc @ phi_c) / sxx
+        sxx = float(sc.dot(sc))  # ndarray.dot of 1-D arrays: the kernel of `@`, for less per call
+        slope = float(sc.dot(phi_c)) / sxx
         resid = phi_c - slope * sc
-        sigma = math.sqrt(float(resid @ resid) / dof)
+        sigma = math.sqrt(float(resid.dot(resid)) / dof)
         fits.append(_rate_fit(finger, n, span, slope, sxx, sigma, contacts_o[finger], normals_o[finger]))
     return fits[0], fits[1]
