@@ -181,7 +181,8 @@ def _reference_update(pads, t_s, pressures, rng):
 
 
 @pytest.mark.parametrize("changes", [{}, {"response_fast_s": 0.55}, {"response_scale": 0.0}, {"response_slow_s": 0.0},
-                                     {"hysteresis": 0.0, "creep_rate_per_s": 0.0}])
+                                     {"hysteresis": 0.0, "creep_rate_per_s": 0.0}, {"threshold_counts": 0},
+                                     {"threshold_counts": 0, "noise_counts": 60.0}])
 def test_the_pads_state_and_counts_are_the_reference_formulas_bit_for_bit(changes):
     model = replace(DSAModel(), **changes)
     a, b = DSAPads(model, LAYOUT), DSAPads(model, LAYOUT)

@@ -78,10 +78,11 @@ def _reference_counts(model, layout, contacts, rng):
 
 @pytest.mark.parametrize("layout", [LAYOUT, PadLayout(pitch_m=0.0035),
                                     PadLayout(pitch_m=0.003, force_per_count_n=1e-3)])
-def test_counts_are_the_reference_formula_bit_for_bit(layout):
+@pytest.mark.parametrize("model", [SensorModel(), SensorModel(floor_counts=0), SensorModel(noise_counts=40.0),
+                                   SensorModel(noise_counts=0.0)])
+def test_counts_are_the_reference_formula_bit_for_bit(layout, model):
     from tactile_cli.plant.sensor import TexelCounts
 
-    model = SensorModel()
     pair = TexelCounts(model, layout).pair
     rng = np.random.default_rng(8)
     for k in range(300):

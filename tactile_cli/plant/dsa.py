@@ -141,6 +141,7 @@ class DSAPads:
                                                         0.1, None)
         self.offset_unit = hand.uniform(0.0, 1.0, shape)
         self.mask = np.broadcast_to(layout.mask, shape)
+        self.insensitive = ~layout.mask  # (13, 6), broadcast over the pads
         self.x1 = np.zeros(shape)
         self.x2 = np.zeros(shape)
         self.creep = np.zeros(shape)
@@ -218,9 +219,12 @@ class DSAPads:
         if noise is not None:
             counts = counts + noise
         counts = np.rint(counts, out=counts)
-        np.minimum(np.maximum(counts, 0, out=counts), MAX_COUNT, out=counts)  # np.clip(counts, 0, MAX_COUNT)
-        counts[counts < m.threshold_counts] = 0
-        counts[~self.mask] = 0
+        if m.threshold_counts <= 0:  # else a negative count reads 0 through the threshold below: the same counts
+            np.maximum(counts, 0, out=counts)
+        np.minimum(counts, MAX_COUNT, out=counts)  # with the threshold: np.clip(counts, 0, MAX_COUNT)
+        zero = counts < m.threshold_counts
+        zero |= self.insensitive
+        np.copyto(counts, 0.0, where=zero)
         return counts.astype(np.int16)
 
 

@@ -98,7 +98,9 @@ class TexelCounts:
             counts = np.empty(shape)
             counts[...] = ideal
         np.rint(counts, out=counts)
-        np.minimum(np.maximum(counts, 0, out=counts), MAX_COUNT, out=counts)  # np.clip(counts, 0, MAX_COUNT)
+        if m.floor_counts <= 0:  # else a negative count reads 0 through the floor below: the same counts
+            np.maximum(counts, 0, out=counts)
+        np.minimum(counts, MAX_COUNT, out=counts)  # with the floor: np.clip(counts, 0, MAX_COUNT)
         zero = counts < m.floor_counts
         zero |= self.insensitive
         np.copyto(counts, 0.0, where=zero)
@@ -126,23 +128,20 @@ def row_loads_pair(edges: RowEdges, spread_m: float, contacts1, contacts2) -> np
     ``share @ force`` alone; the same numbers as :meth:`TexelCounts.row_loads` pad by pad."""
     sf1 = [(s0, f) for s0, f in contacts1 if f > 0]
     sf2 = [(s0, f) for s0, f in contacts2 if f > 0]
-    loads = np.zeros((2, edges.lo.shape[0]))
     n1, n = len(sf1), len(sf1) + len(sf2)
     if not n:
-        return loads
+        return np.zeros((2, edges.lo.shape[0]))
     sf = np.array(sf1 + sf2, dtype=float)
     s0 = sf[:, 0]
     cdf = ndtr((edges.edges - s0) / spread_m)  # (hi - s0) / spread and (lo - s0) / spread, each edge once
     share = cdf[edges.hi_index] - cdf[edges.lo_index]
-    if n1 == n:
-        loads[0] = share @ sf[:, 1]
-    elif n1 == 0:
-        loads[1] = share @ sf[:, 1]
-    else:
-        # the forces as the columns of their own arrays would be: strided views of the same stride
-        loads[0] = np.ascontiguousarray(share[:, :n1]) @ sf[:n1, 1]
-        loads[1] = np.ascontiguousarray(share[:, n1:]) @ sf[n1:, 1]
-    return loads
+    if n1 == n or n1 == 0:
+        loads = np.zeros((2, edges.lo.shape[0]))
+        loads[0 if n1 else 1] = share @ sf[:, 1]
+        return loads
+    # the forces as the columns of their own arrays would be: strided views of the same stride
+    return np.array((np.ascontiguousarray(share[:, :n1]) @ sf[:n1, 1],
+                     np.ascontiguousarray(share[:, n1:]) @ sf[n1:, 1]))
 
 
 #: the sensor model's parameters as users set them (``[sensor]`` tables, ``sensor.KEY`` in grids)
