@@ -246,3 +246,30 @@ def test_timing_records_encode_as_their_message_dicts():
                    "physics_s": t.physics_s, "sensor_s": t.sensor_s, "logging_s": t.logging_s}
         assert cdr.encode_timing(t) == cdr.GENERIC_ENCODERS[schema.TYPE_TIMING](message)
     assert cdr.encode_timing(SimpleNamespace(stamp_ns=0)) is None  # not a plain record: the dict decides
+
+
+def test_truth_records_encode_as_the_writers_message_dicts():
+    """encode_pose / encode_contacts give the generic bytes of the dicts the writer builds for a
+    TruthRecord; a record that is not plain (lists, other dtypes or shapes) gives None."""
+    from dataclasses import replace
+
+    from tactile_cli.records import TruthRecord
+
+    rng = np.random.default_rng(12)
+    pose_generic, contacts_generic = (cdr.GENERIC_ENCODERS[schema.TYPE_POSE2D],
+                                      cdr.GENERIC_ENCODERS[schema.TYPE_CONTACTS])
+    for k in range(200):
+        stamp = int(rng.integers(0, 2**31)) * 10**9 + int(rng.integers(0, 10**9))
+        t = TruthRecord(stamp, rng.normal(size=3), rng.normal(size=(2, 2)), rng.normal(size=2), rng.normal(size=2))
+        if k % 5 == 0:
+            t = replace(t, contact_w_m=np.full((2, 2), math.nan), contact_radius_m=np.array([math.inf, -0.0]),
+                        contact_force_n=np.zeros(2))
+        x, y, theta = t.object_pose.tolist()
+        assert cdr.encode_pose(t) == pose_generic({"x": x, "y": y, "theta": theta})
+        message = {"header": cdr.header(stamp), "contact_w_m": t.contact_w_m.ravel().tolist(),
+                   "contact_radius_m": t.contact_radius_m.tolist(), "contact_force_n": t.contact_force_n.tolist()}
+        assert cdr.encode_contacts(t) == contacts_generic(message)
+    for change in ({"object_pose": [0.0, 0.0, 0.0]}, {"object_pose": np.zeros(3, np.float32)}):
+        assert cdr.encode_pose(replace(t, **change)) is None
+    for change in ({"contact_w_m": np.zeros(4)}, {"contact_force_n": [1.0, 2.0]}, {"stamp_ns": "x"}):
+        assert cdr.encode_contacts(replace(t, **change)) is None

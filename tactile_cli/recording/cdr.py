@@ -28,7 +28,7 @@ from mcap_ros2._dynamic import serialize_dynamic  # the encoder mcap_ros2.writer
 
 from .cdr_layout import compile_encoder, compile_record_encoder
 from .schema import (DISTAL_CELLS, FIT_ARRAYS, FIT_SCALARS, MSGDEFS, NS, PROXIMAL_CELLS, STEP_ARRAYS, STEP_SCALARS,
-                     TYPE_STEP, TYPE_TIMING)
+                     TYPE_CONTACTS, TYPE_POSE2D, TYPE_STEP, TYPE_TIMING)
 
 #: the generic encoder of each message type (dict -> CDR bytes): mcap_ros2's, the reference
 GENERIC_ENCODERS = {t: serialize_dynamic(t, text)[t] for t, text in MSGDEFS.items()}
@@ -176,3 +176,16 @@ def _step_values() -> dict[str, str]:
 encode_step = compile_record_encoder(TYPE_STEP, MSGDEFS[TYPE_STEP], _step_values(),
                                      "h = header(int(r.stamp_ns))\nf1, f2 = r.fits",
                                      {"header": header, "floats": _floats}) or (lambda record: None)
+
+
+#: TruthRecord -> the CDR of its ``/truth/object_pose`` (Pose2D) and ``/truth/contacts`` messages
+#: without their dicts (None for a record that is not plain: the writer then builds the dicts);
+#: the bytes of ``ENCODERS`` on the dicts the writer builds
+encode_pose = compile_record_encoder(TYPE_POSE2D, MSGDEFS[TYPE_POSE2D], {"x": "p[0]", "y": "p[1]", "theta": "p[2]"},
+                                     "p = floats(r.object_pose, (3,))", {"floats": _floats}) or (lambda record: None)
+encode_contacts = compile_record_encoder(
+    TYPE_CONTACTS, MSGDEFS[TYPE_CONTACTS],
+    {"header.stamp.sec": "h['stamp']['sec']", "header.stamp.nanosec": "h['stamp']['nanosec']",
+     "header.frame_id": "h['frame_id']", "contact_w_m": "floats(r.contact_w_m, (2, 2))",
+     "contact_radius_m": "floats(r.contact_radius_m, (2,))", "contact_force_n": "floats(r.contact_force_n, (2,))"},
+    "h = header(int(r.stamp_ns))", {"header": header, "floats": _floats}) or (lambda record: None)

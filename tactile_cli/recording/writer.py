@@ -33,7 +33,8 @@ from mcap.writer import Writer as McapWriter
 from ..errors import OutputError
 from ..files import AtomicFile
 from ..records import Measurement, RunStatus, StepRecord, TimingRecord, TruthRecord
-from .cdr import ENCODERS, JointStateEncoder, encode_step, encode_tactile, encode_timing, header
+from .cdr import (ENCODERS, JointStateEncoder, encode_contacts, encode_pose, encode_step, encode_tactile, encode_timing,
+                  header)
 from .metadata import META_FORMAT, META_STATUS, encode_status
 from .schema import (FORMAT_VERSION, DISTAL_CELLS, DRIVER_JOINT_ORDER, FIT_ARRAYS, FIT_SCALARS, KNUCKLE_OPPOSED_RAD, MATRIX_F1_DISTAL,
                      MATRIX_F2_DISTAL, MIMIC_JOINT, MSGDEFS, NS, STEP_ARRAYS, STEP_SCALARS, TOPIC_CONTACTS, TOPIC_JOINTS,
@@ -319,6 +320,11 @@ class RecordingWriter:
     def write_truth(self, t: TruthRecord) -> None:
         """``/truth/object_pose`` (stamp = log time) and ``/truth/contacts``."""
         stamp = int(t.stamp_ns)
+        pose, contacts = encode_pose(t), encode_contacts(t)  # the same CDR straight from a plain record
+        if pose is not None and contacts is not None:
+            self._write(TOPIC_POSE, pose, stamp)
+            self._write(TOPIC_CONTACTS, contacts, stamp)
+            return
         x, y, theta = _flat(t.object_pose, (3,), "object_pose")
         self._write(TOPIC_POSE, {"x": x, "y": y, "theta": theta}, stamp)
         self._write(TOPIC_CONTACTS, {
