@@ -152,9 +152,12 @@ def stamp_of(msg: Any) -> int:
     return msg.header.stamp.sec * NS + msg.header.stamp.nanosec
 
 
+_FLOAT64 = np.dtype(np.float64)  # numpy's native float64 dtype (any other float64 dtype takes the dict path)
+
+
 def _floats(value: Any, shape: tuple[int, ...]) -> list[float]:
     """A float64 array of ``shape`` as a flat list; anything else raises (the message dict decides)."""
-    if type(value) is not np.ndarray or value.dtype != np.float64 or value.shape != shape:
+    if type(value) is not np.ndarray or value.dtype is not _FLOAT64 or value.shape != shape:
         raise TypeError("not a float64 array of the expected shape")
     return value.ravel().tolist()
 
