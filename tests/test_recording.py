@@ -631,18 +631,19 @@ def test_format_1_files_still_read(tmp_path):
 
 
 def test_messages_appended_by_the_writer_make_the_file_mcaps_add_message_makes(tmp_path, monkeypatch):
-    """The writer's own appender (one struct call a message) against mcap's ``add_message``:
-    the same file byte for byte, with small chunks (many chunk boundaries) and the default."""
+    """The writer's own appender (one struct call a message, a message or several at one stamp)
+    against mcap's ``add_message``: the same file byte for byte, with tiny chunks (a boundary
+    inside most batches of messages), small ones and the default."""
     from tactile_cli.recording import writer as writer_module
 
-    for chunk_size in (4096, 256 * 1024):
+    for chunk_size in (300, 4096, 256 * 1024):
         fast = write_run(tmp_path / f"fast{chunk_size}.mcap", 40, chunk_size=chunk_size)
         with monkeypatch.context() as m:
             original = writer_module._Messages.__init__
 
             def generic(self, mcap_writer):
                 original(self, mcap_writer)
-                self.add = self._add_generic
+                self.add, self.add_all = self._add_generic, self._add_all_generic
 
             m.setattr(writer_module._Messages, "__init__", generic)
             slow = write_run(tmp_path / f"slow{chunk_size}.mcap", 40, chunk_size=chunk_size)
@@ -661,6 +662,8 @@ def test_an_mcap_writer_without_the_expected_internals_gets_its_own_add_message(
 
     _Messages(Other()).add(3, 42, b"xy")
     assert calls == [(3, 42, b"xy", 42)]
+    _Messages(Other()).add_all(43, [(1, b"a"), (2, b"bc")])
+    assert calls[1:] == [(1, 43, b"a", 43), (2, 43, b"bc", 43)]
 
 
 def test_int16_counts_out_of_range_are_refused():

@@ -152,9 +152,47 @@ class _Messages:
             fast = False
         if not fast:
             self.add = self._add_generic
+            self.add_all = self._add_all_generic
 
     def _add_generic(self, channel: int, stamp_ns: int, data: bytes) -> None:
         self._writer.add_message(channel, log_time=stamp_ns, data=data, publish_time=stamp_ns)
+
+    def _add_all_generic(self, stamp_ns: int, messages) -> None:
+        for channel, data in messages:
+            self._writer.add_message(channel, log_time=stamp_ns, data=data, publish_time=stamp_ns)
+
+    def add_all(self, stamp_ns: int, messages) -> None:
+        """:meth:`add` of each ``(channel, data)`` of ``messages`` in turn, all at ``stamp_ns``.
+
+        The same records, indexes, statistics and chunk boundaries: the file's first and last
+        message times are set once (a second message at the same time leaves them as they are),
+        the chunk's for each message (a chunk may end after any of them).
+        """
+        stats, chunk, record = self._stats, self._chunk, self._RECORD.pack
+        if stats.message_count == 0:
+            stats.message_start_time = stamp_ns
+        else:
+            stats.message_start_time = min(stamp_ns, stats.message_start_time)
+        stats.message_end_time = max(stamp_ns, stats.message_end_time)
+        stats.message_count += len(messages)
+        counts = stats.channel_message_counts
+        for channel, data in messages:
+            counts[channel] += 1
+            if chunk.num_messages == 0:
+                chunk.message_start_time = stamp_ns
+            else:
+                chunk.message_start_time = min(chunk.message_start_time, stamp_ns)
+            chunk.message_end_time = max(chunk.message_end_time, stamp_ns)
+            buffer = chunk.record_writer._buffer
+            index = chunk.message_indices.get(channel)
+            if not index:
+                index = chunk.message_indices[channel] = _MessageIndex(channel_id=channel, records=[])
+            index.records.append((stamp_ns, buffer.tell()))
+            chunk.num_messages += 1
+            buffer.write(record(Opcode.MESSAGE, 22 + len(data), channel, 0, stamp_ns, stamp_ns))
+            buffer.write(data)
+            if buffer.tell() > self._chunk_size:
+                self._finish_chunk()
 
     def add(self, channel: int, stamp_ns: int, data: bytes) -> None:
         """``add_message(channel, log_time=stamp_ns, data=data, publish_time=stamp_ns)``."""
@@ -226,7 +264,8 @@ class RecordingWriter:
                 self._mcap.add_metadata(name, data)
             self._schema_ids = {t: self._mcap.register_schema(t, "ros2msg", text.encode())
                                 for t, text in MSGDEFS.items()}
-            self._add = _Messages(self._mcap).add
+            messages = _Messages(self._mcap)
+            self._add, self._add_all = messages.add, messages.add_all
         except BaseException:
             self._out.discard()
             raise
@@ -270,6 +309,21 @@ class RecordingWriter:
         data = message if isinstance(message, bytes) else ENCODERS[TOPIC_TYPES[topic]](message)
         self._add(channel, stamp_ns, data)
 
+    def _write_all(self, stamp_ns: int, messages: tuple[tuple[str, bytes], ...]) -> None:
+        """:meth:`_write` of each ``(topic, CDR bytes)`` in turn, all at ``stamp_ns``: the same file."""
+        if self._closed:
+            raise RuntimeError(f"recording {self.path} is closed")
+        if stamp_ns < 0:
+            raise ValueError(f"stamps must be >= 0 ns, got {stamp_ns}")
+        channels = self._channels
+        items = []
+        for topic, data in messages:
+            channel = channels.get(topic)
+            if channel is None:
+                channel = channels[topic] = self._mcap.register_channel(topic, "cdr", self._schema_ids[TOPIC_TYPES[topic]])
+            items.append((channel, data))
+        self._add_all(stamp_ns, items)
+
     def write_measurement(self, m: Measurement) -> None:
         """``/joint_states`` (7 joints, then the mimic joint) and ``/tactile_data`` (6 matrices).
 
@@ -291,9 +345,9 @@ class RecordingWriter:
         dt = (stamp - self._last_measurement_ns) / NS
         last = self._last_q
         v = [(a - b) / dt for a, b in zip(q, last)] if last is not None and dt > 0 else [0.0] * 4
-        self._write(TOPIC_JOINTS, _JOINTS(stamp, (KNUCKLE_OPPOSED_RAD, 0.0, 0.0, *q), (0.0, 0.0, 0.0, *v)), stamp)
-        self._write(TOPIC_JOINTS, _MIMIC(stamp, _MIMIC_POSITION, _MIMIC_VELOCITY), stamp)
-        self._write(TOPIC_TACTILE, encode_tactile(frame, pads), stamp)
+        self._write_all(stamp, ((TOPIC_JOINTS, _JOINTS(stamp, (KNUCKLE_OPPOSED_RAD, 0.0, 0.0, *q), (0.0, 0.0, 0.0, *v))),
+                                (TOPIC_JOINTS, _MIMIC(stamp, _MIMIC_POSITION, _MIMIC_VELOCITY)),
+                                (TOPIC_TACTILE, encode_tactile(frame, pads))))
         self._last_measurement_ns = stamp
         self._last_q = q
 
@@ -322,8 +376,7 @@ class RecordingWriter:
         stamp = int(t.stamp_ns)
         pose, contacts = encode_pose(t), encode_contacts(t)  # the same CDR straight from a plain record
         if pose is not None and contacts is not None:
-            self._write(TOPIC_POSE, pose, stamp)
-            self._write(TOPIC_CONTACTS, contacts, stamp)
+            self._write_all(stamp, ((TOPIC_POSE, pose), (TOPIC_CONTACTS, contacts)))
             return
         x, y, theta = _flat(t.object_pose, (3,), "object_pose")
         self._write(TOPIC_POSE, {"x": x, "y": y, "theta": theta}, stamp)
