@@ -26,7 +26,7 @@ from .hand import HandGeometry, contact_w_at, hand_ik_at, profile_point
 from .outcomes import Stop, Termination
 from .pad import PadLayout, pad_contact
 from .params import ControllerParams
-from .perception import ControllerState, InitialGrasp, Observation, gamma_paper, observe
+from .perception import ControllerState, InitialGrasp, Observation, gamma_paper, observe, perceive
 from .records import FingerFit, Measurement, StepRecord
 
 
@@ -119,9 +119,10 @@ def step(
     if target.segment != state.segment:  # a new call of Algorithm 1: E9 counters restart
         state = replace(state, segment=target.segment, segment_iterations=0, best_abs_eps=math.inf, since_best=0)
     k = state.k
-    state, obs = observe(state, meas, params, hand, pad)
-    if isinstance(obs, Stop):
-        return state, _stop(state, meas, target, obs, params, pad)
+    perceived = perceive(state, meas, params, hand, pad)  # observe(), its new state made once, below
+    if isinstance(perceived, Stop):
+        return state, _stop(state, meas, target, perceived, params, pad)
+    obs, memory = perceived
     notes: list[str] = []
     if obs.mapping_flagged:
         notes.append(f"mapping: circles do not meet (residual {obs.mapping_residual_m * 1e3:.3f} mm)")
@@ -182,7 +183,7 @@ def step(
         p_target.append((rx + (d_next / 2) * dx / norm, ry + (d_next / 2) * dy / norm))
 
     # line 15: IK of the pad points in contact now
-    s1, s2 = obs.s_m.tolist()
+    s1, s2 = memory[4]  # obs.s_m as floats
     local1, local2 = profile_point(hand, s1), profile_point(hand, s2)  # the contacts' pad points (IK, friction)
     (t1x, t1y), (t2x, t2y) = p_target
     q_target, reachable, ik_reason = hand_ik_at(hand, t1x, t1y, t2x, t2y, local1, local2,
@@ -222,10 +223,8 @@ def step(
         reachable=reachable, p_mapped_o=obs.p_mapped_o, mapping_flagged=obs.mapping_flagged, fits=(fits[0], fits[1]),
         termination=stop, note="; ".join(notes),
     )
-    state = ControllerState(k=state.k, initial=state.initial, gamma_rad=state.gamma_rad, joints_rad=state.joints_rad,
-                            s_m=state.s_m, p1_o=state.p1_o, p1_o_before=state.p1_o_before, windows=state.windows,
-                            normal_windows=state.normal_windows, segment=state.segment,
-                            segment_iterations=seg_iterations, best_abs_eps=best, since_best=since)
+    state = ControllerState(*memory, segment=state.segment, segment_iterations=seg_iterations, best_abs_eps=best,
+                            since_best=since)
     return state, Command(q_target, stop, record)
 
 

@@ -106,6 +106,20 @@ def observe(state: ControllerState, meas: Measurement, params: ControllerParams,
     The arithmetic is on floats (two-element vectors as pairs); arrays are made only for the
     :class:`Observation`.
     """
+    perceived = perceive(state, meas, params, hand, pad)
+    if isinstance(perceived, Stop):
+        return state, perceived
+    obs, memory = perceived
+    return ControllerState(*memory, segment=state.segment, segment_iterations=state.segment_iterations,
+                           best_abs_eps=state.best_abs_eps, since_best=state.since_best), obs
+
+
+def perceive(state: ControllerState, meas: Measurement, params: ControllerParams, hand: HandGeometry,
+             pad: PadLayout) -> tuple[Observation, tuple] | Stop:
+    """:func:`observe` without making the new state: ``(observation, memory)``, ``memory`` the
+    new state's fields ``k`` ... ``normal_windows`` in :class:`ControllerState`'s order, or the
+    :class:`Stop`. For a caller that sets the remaining fields itself (the controller's step,
+    which then makes one state per iteration)."""
     q = tuple(np.asarray(meas.joints_rad, dtype=float).tolist())
     k = state.k
     # lines 3-5: contacts by FK + tactile barycenter, Eq. (1), F_k
@@ -113,7 +127,7 @@ def observe(state: ControllerState, meas: Measurement, params: ControllerParams,
     in2, f2, s2 = pad_reading(meas.texels2, pad, params.contact_threshold_n)
     if not (in1 and in2):
         lost = " and ".join(f"pad {i + 1}" for i, c in enumerate((in1, in2)) if not c)
-        return state, Stop(Termination.CONTACT_LOST, f"no contact on {lost}")
+        return Stop(Termination.CONTACT_LOST, f"no contact on {lost}")
     s = (s1, s2)
     local = (profile_point(hand, s1), profile_point(hand, s2))  # the contacts' pad points, link frame
     p1x, p1y, n1x, n1y = contact_w_at(hand, 0, q[0], q[1], local[0])
@@ -121,7 +135,7 @@ def observe(state: ControllerState, meas: Measurement, params: ControllerParams,
     lx, ly = p2x - p1x, p2y - p1y
     d = math.hypot(lx, ly)  # Eq. (1)
     if not (math.isfinite(d) and d > 1e-4):
-        return state, Stop(Termination.DEGENERATE, f"contacts coincide (d = {d * 1e3:.3f} mm)")
+        return Stop(Termination.DEGENERATE, f"contacts coincide (d = {d * 1e3:.3f} mm)")
     theta = math.atan2(ly, lx)
 
     # the links under load (compliance compensation): where the contacts really are
@@ -170,11 +184,7 @@ def observe(state: ControllerState, meas: Measurement, params: ControllerParams,
     obs = Observation(k, meas.stamp_ns, np.array((f1, f2)), sum2(f1, f2) / 2, np.array(s),
                       np.array(((p1x, p1y), (p2x, p2y))), np.array(((n1x, n1y), (n2x, n2y))), d, theta, gamma, g_paper,
                       np.array((mapped_p1, mapped_p2)), flagged, residual, windows, normal_windows, initial)
-    new_state = ControllerState(k=k + 1, initial=initial, gamma_rad=gamma, joints_rad=q_link, s_m=s, p1_o=mapped_p1,
-                                p1_o_before=state.p1_o, windows=windows, normal_windows=normal_windows,
-                                segment=state.segment, segment_iterations=state.segment_iterations,
-                                best_abs_eps=state.best_abs_eps, since_best=state.since_best)
-    return new_state, obs
+    return obs, (k + 1, initial, gamma, q_link, s, mapped_p1, state.p1_o, windows, normal_windows)
 
 
-__all__ = ["ControllerState", "InitialGrasp", "Observation", "Pair", "gamma_paper", "observe"]
+__all__ = ["ControllerState", "InitialGrasp", "Observation", "Pair", "gamma_paper", "observe", "perceive"]
