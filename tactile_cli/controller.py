@@ -19,14 +19,14 @@ from dataclasses import dataclass, replace
 
 import numpy as np
 
-from .estimation.fits import FingerEstimate, estimate_curvature
+from .estimation.fits import FingerEstimate, estimate_curvature_pair
 from .estimation.rolling import gamma_rolling_increment
-from .geometry import NAN2, dot2, rotate
-from .hand import HandGeometry, contact_w, hand_ik_floats
+from .geometry import NAN2, dot2
+from .hand import HandGeometry, contact_w_at, hand_ik_at, profile_point
 from .outcomes import Stop, Termination
 from .pad import PadLayout, pad_contact
 from .params import ControllerParams
-from .perception import ControllerState, InitialGrasp, Observation, gamma_paper, observe
+from .perception import ControllerState, InitialGrasp, Observation, gamma_paper, observe, perceive
 from .records import FingerFit, Measurement, StepRecord
 
 
@@ -83,17 +83,28 @@ def _finger_fit_record(est: FingerEstimate | None, used: bool, reason: str, cent
     return FingerFit(
         bool(fit.ok), used, reason, float(fit.radius_m) if fit.ok else math.nan,
         float(fit.curvature_per_m) if fit.ok else math.nan,
-        np.asarray(fit.center_m, dtype=float) if fit.ok else NAN2,
+        _center(fit) if fit.ok else NAN2,
         np.asarray(center_w, dtype=float), float(fit.rms_m), float(fit.curvature_std_per_m),
         float(fit.arc_span_rad), int(fit.n_points),
     )
 
+def _center(fit) -> np.ndarray:
+    """``fit.center_m`` (anchor + normal / curvature, NaN for a line) computed on floats: the
+    same two divisions and additions as numpy's on the (2,) arrays, without their call costs."""
+    k = fit.curvature_per_m
+    if k == 0.0:
+        return np.array([math.nan, math.nan])
+    (ax, ay), (nx, ny) = np.asarray(fit.anchor_m, dtype=float).tolist(), np.asarray(fit.normal, dtype=float).tolist()
+    return np.array((ax + nx / k, ay + ny / k))
+
+
 def fit_fingers(obs: Observation, params: ControllerParams, method: str | None = None) -> tuple[FingerEstimate, ...]:
     """Each finger's curvature estimate over its window (E7, E8) and whether it is usable."""
-    method = method or params.fit_method
-    rule = params.usability
-    return tuple(estimate_curvature(method, i, obs.windows[i], obs.normal_windows[i], obs.p_mapped_o[i],
-                                    rotate(-obs.gamma_rad, obs.normal_w[i]), rule) for i in range(2))
+    (n1x, n1y), (n2x, n2y) = obs.normal_w.tolist()
+    c, s = math.cos(-obs.gamma_rad), math.sin(-obs.gamma_rad)  # geometry.rotate(-gamma, n) of each, on floats
+    normals_o = (np.array((c * n1x - s * n1y, s * n1x + c * n1y)), np.array((c * n2x - s * n2y, s * n2x + c * n2y)))
+    return estimate_curvature_pair(method or params.fit_method, obs.windows, obs.normal_windows, obs.p_mapped_o,
+                                   normals_o, params.usability)
 
 
 def step(
@@ -108,9 +119,10 @@ def step(
     if target.segment != state.segment:  # a new call of Algorithm 1: E9 counters restart
         state = replace(state, segment=target.segment, segment_iterations=0, best_abs_eps=math.inf, since_best=0)
     k = state.k
-    state, obs = observe(state, meas, params, hand, pad)
-    if isinstance(obs, Stop):
-        return state, _stop(state, meas, target, obs, params, pad)
+    perceived = perceive(state, meas, params, hand, pad)  # observe(), its new state made once, below
+    if isinstance(perceived, Stop):
+        return state, _stop(state, meas, target, perceived, params, pad)
+    obs, memory = perceived
     notes: list[str] = []
     if obs.mapping_flagged:
         notes.append(f"mapping: circles do not meet (residual {obs.mapping_residual_m * 1e3:.3f} mm)")
@@ -171,10 +183,11 @@ def step(
         p_target.append((rx + (d_next / 2) * dx / norm, ry + (d_next / 2) * dy / norm))
 
     # line 15: IK of the pad points in contact now
-    s1, s2 = obs.s_m.tolist()
+    s1, s2 = memory[4]  # obs.s_m as floats
+    local1, local2 = profile_point(hand, s1), profile_point(hand, s2)  # the contacts' pad points (IK, friction)
     (t1x, t1y), (t2x, t2y) = p_target
-    q_target, reachable, ik_reason = hand_ik_floats(hand, t1x, t1y, t2x, t2y, s1, s2,
-                                                    np.asarray(meas.joints_rad, dtype=float).tolist())
+    q_target, reachable, ik_reason = hand_ik_at(hand, t1x, t1y, t2x, t2y, local1, local2,
+                                                np.asarray(meas.joints_rad, dtype=float).tolist())
 
     # line 16: the four termination conditions (E9), in a fixed order
     abs_eps = abs(eps_o)
@@ -194,7 +207,7 @@ def step(
     elif not reachable:
         stop = Stop(Termination.WORKSPACE, ik_reason)
     else:
-        friction_ok, friction_why = _friction_floats(hand, q_target, s1, s2, params.mu)
+        friction_ok, friction_why = _friction_at(hand, q_target, local1, local2, params.mu)
         if not friction_ok:
             stop = Stop(Termination.FRICTION, friction_why)
     if stop is None and target.max_iterations is not None and seg_iterations >= target.max_iterations:
@@ -210,10 +223,8 @@ def step(
         reachable=reachable, p_mapped_o=obs.p_mapped_o, mapping_flagged=obs.mapping_flagged, fits=(fits[0], fits[1]),
         termination=stop, note="; ".join(notes),
     )
-    state = ControllerState(k=state.k, initial=state.initial, gamma_rad=state.gamma_rad, joints_rad=state.joints_rad,
-                            s_m=state.s_m, p1_o=state.p1_o, p1_o_before=state.p1_o_before, windows=state.windows,
-                            normal_windows=state.normal_windows, segment=state.segment,
-                            segment_iterations=seg_iterations, best_abs_eps=best, since_best=since)
+    state = ControllerState(*memory, segment=state.segment, segment_iterations=seg_iterations, best_abs_eps=best,
+                            since_best=since)
     return state, Command(q_target, stop, record)
 
 
@@ -234,8 +245,13 @@ def friction_check(hand: HandGeometry, q_target, s, mu: float) -> tuple[bool, st
 
 def _friction_floats(hand: HandGeometry, q, s1: float, s2: float, mu: float) -> tuple[bool, str]:
     """:func:`friction_check` on floats: joints (4,), pad coordinates of f1 and f2."""
-    p1x, p1y, n1x, n1y = contact_w(hand, 0, q[0], q[1], s1)
-    p2x, p2y, n2x, n2y = contact_w(hand, 1, q[2], q[3], s2)
+    return _friction_at(hand, q, profile_point(hand, s1), profile_point(hand, s2), mu)
+
+
+def _friction_at(hand: HandGeometry, q, local1, local2, mu: float) -> tuple[bool, str]:
+    """:func:`_friction_floats` of the contacts' pad points (``profile_point`` of s1 and s2)."""
+    p1x, p1y, n1x, n1y = contact_w_at(hand, 0, q[0], q[1], local1)
+    p2x, p2y, n2x, n2y = contact_w_at(hand, 1, q[2], q[3], local2)
     lx, ly = p2x - p1x, p2y - p1y
     norm = math.hypot(lx, ly)
     if not norm > 0:
