@@ -34,7 +34,7 @@ from scipy.special import ndtr
 from ..errors import ParameterError
 from ..pad import CELLS_X, CELLS_Y, MAX_COUNT, PadLayout
 from ..params import ParamSpec
-from .sensor import RowEdges, row_loads_pair
+from .sensor import RowEdges, quantise, row_loads_pair
 
 
 @dataclass(frozen=True)
@@ -218,14 +218,7 @@ class DSAPads:
         counts = self.gain * signal + self.offset_unit * m.offset_max(t_s)
         if noise is not None:
             counts = counts + noise
-        counts = np.rint(counts, out=counts)
-        if m.threshold_counts <= 0:  # else a negative count reads 0 through the threshold below: the same counts
-            np.maximum(counts, 0, out=counts)
-        np.minimum(counts, MAX_COUNT, out=counts)  # with the threshold: np.clip(counts, 0, MAX_COUNT)
-        zero = counts < m.threshold_counts
-        zero |= self.insensitive
-        np.copyto(counts, 0.0, where=zero)
-        return counts.astype(np.int16)
+        return quantise(counts, m.threshold_counts, self.insensitive)
 
 
 _K = 1e3

@@ -97,14 +97,21 @@ class TexelCounts:
         else:
             counts = np.empty(shape)
             counts[...] = ideal
-        np.rint(counts, out=counts)
-        if m.floor_counts <= 0:  # else a negative count reads 0 through the floor below: the same counts
-            np.maximum(counts, 0, out=counts)
-        np.minimum(counts, MAX_COUNT, out=counts)  # with the floor: np.clip(counts, 0, MAX_COUNT)
-        zero = counts < m.floor_counts
-        zero |= self.insensitive
-        np.copyto(counts, 0.0, where=zero)
-        return counts.astype(np.int16)
+        return quantise(counts, m.floor_counts, self.insensitive)
+
+
+def quantise(counts: np.ndarray, floor_counts: float, insensitive: np.ndarray) -> np.ndarray:
+    """Analogue counts (float, changed in place) to the 12-bit reading, int16: rounded,
+    clipped to ``0 ... MAX_COUNT``, and 0 below ``floor_counts`` (the ideal sensor's floor, the
+    DSA's threshold) or on the ``insensitive`` cells."""
+    np.rint(counts, out=counts)
+    if floor_counts <= 0:  # else a negative count reads 0 through the floor below: the same counts
+        np.maximum(counts, 0, out=counts)
+    np.minimum(counts, MAX_COUNT, out=counts)  # with the floor: np.clip(counts, 0, MAX_COUNT)
+    zero = counts < floor_counts
+    zero |= insensitive
+    np.copyto(counts, 0.0, where=zero)
+    return counts.astype(np.int16)
 
 
 class RowEdges:

@@ -196,29 +196,7 @@ class _Messages:
 
     def add(self, channel: int, stamp_ns: int, data: bytes) -> None:
         """``add_message(channel, log_time=stamp_ns, data=data, publish_time=stamp_ns)``."""
-        stats, chunk = self._stats, self._chunk
-        if stats.message_count == 0:
-            stats.message_start_time = stamp_ns
-        else:
-            stats.message_start_time = min(stamp_ns, stats.message_start_time)
-        stats.message_end_time = max(stamp_ns, stats.message_end_time)
-        stats.channel_message_counts[channel] += 1
-        stats.message_count += 1
-        if chunk.num_messages == 0:
-            chunk.message_start_time = stamp_ns
-        else:
-            chunk.message_start_time = min(chunk.message_start_time, stamp_ns)
-        chunk.message_end_time = max(chunk.message_end_time, stamp_ns)
-        buffer = chunk.record_writer._buffer
-        index = chunk.message_indices.get(channel)
-        if not index:
-            index = chunk.message_indices[channel] = _MessageIndex(channel_id=channel, records=[])
-        index.records.append((stamp_ns, buffer.tell()))
-        chunk.num_messages += 1
-        buffer.write(self._RECORD.pack(Opcode.MESSAGE, 22 + len(data), channel, 0, stamp_ns, stamp_ns))
-        buffer.write(data)
-        if buffer.tell() > self._chunk_size:
-            self._finish_chunk()
+        self.add_all(stamp_ns, ((channel, data),))
 
 
 class RecordingWriter:
