@@ -23,3 +23,22 @@ def test_the_no_slip_check_is_the_tangent_of_the_contact_line_angle():
         worst.add(p, n)
     assert worst.value == pytest.approx(math.tan(tilt))
 
+
+
+def test_the_summary_warns_of_a_wrong_estimate_and_of_friction_beyond_the_assumed():
+    from types import SimpleNamespace
+
+    from tactile_cli.views.summary import slip_warnings
+
+    def seg(i, err_deg, needed):
+        return SimpleNamespace(segment=i, gamma_estimated_rad=math.radians(5.0 + err_deg),
+                               gamma_true_rad=math.radians(5.0), friction_needed=needed)
+
+    run = SimpleNamespace(segments=(seg(0, 0.5, 0.1), seg(1, -4.0, 0.34), seg(2, 3.0, 0.1),
+                                    seg(3, 0.2, 0.45), seg(4, 0.0, 0.5)))
+    out = slip_warnings(run, plant_friction=0.35, assumed_mu=0.4)
+    assert out[0].startswith("segment 2: the orientation estimate ends -4.0 deg") and "they slipped" in out[0]
+    assert out[1].startswith("segment 3: the orientation estimate ends +3.0 deg") and "slipped" not in out[1]
+    assert out[2].startswith("segments 4, 5: the contacts needed mu up to 0.50, more than the 0.40")
+    assert len(out) == 3
+    assert slip_warnings(SimpleNamespace(segments=(seg(0, 1.9, 0.39),)), 0.35, 0.4) == []

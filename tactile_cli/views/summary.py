@@ -51,7 +51,7 @@ ESTIMATE_WARN_RAD = math.radians(2.0)
 def slip_warnings(summary, plant_friction: float, assumed_mu: float) -> list[str]:
     """Warnings (simulation only: they read the truth) for segments whose estimate went wrong,
     and for a grasp that needed more friction than the controller assumes."""
-    out = []
+    out, beyond = [], []
     for s in summary.segments:
         err = s.gamma_estimated_rad - s.gamma_true_rad
         needed = s.friction_needed
@@ -62,6 +62,10 @@ def slip_warnings(summary, plant_friction: float, assumed_mu: float) -> list[str
             out.append(f"segment {s.segment + 1}: the orientation estimate ends {math.degrees(err):+.1f} deg from "
                        f"the truth ({why}; the estimator assumes rolling without slip)")
         elif needed > assumed_mu:
-            out.append(f"segment {s.segment + 1}: the contacts needed mu >= {needed:.2f}, more than the "
-                       f"{assumed_mu:.2f} the controller assumes (--mu): on a real object they may slip")
+            beyond.append(s)
+    if beyond:
+        names = ", ".join(str(s.segment + 1) for s in beyond)
+        most = max(s.friction_needed for s in beyond)
+        out.append(f"segment{'s' if len(beyond) > 1 else ''} {names}: the contacts needed mu up to {most:.2f}, more "
+                   f"than the {assumed_mu:.2f} the controller assumes (--mu): on a real object they may slip")
     return out
