@@ -93,6 +93,15 @@ def driver_messages(measurements, ros1: bool, seed: int = 0, pads=(3, 5), joint_
     return sorted(out, key=lambda x: x[1])
 
 
+def _write_all(writer, msgs, ts, serialize) -> None:
+    """Every (topic, stamp, type, message) into a rosbags writer, a connection per topic."""
+    conns = {}
+    for topic, t, typ, msg in msgs:
+        if topic not in conns:
+            conns[topic] = writer.add_connection(topic, typ, typestore=ts)
+        writer.write(conns[topic], t, serialize(msg, typ))
+
+
 def write(measurements, path: pathlib.Path, container: str, messages=None, **kwargs) -> pathlib.Path:
     """A driver recording of ``measurements`` in ``container`` (one of :data:`CONTAINERS`)."""
     ros1 = container in ("bag", "mcap-ros1")
@@ -102,20 +111,12 @@ def write(measurements, path: pathlib.Path, container: str, messages=None, **kwa
     if container == "bag":
         path = path.with_suffix(".bag")
         with Writer1(path) as w:
-            conns = {}
-            for topic, t, typ, msg in msgs:
-                if topic not in conns:
-                    conns[topic] = w.add_connection(topic, typ, typestore=ts)
-                w.write(conns[topic], t, serialize(msg, typ))
+            _write_all(w, msgs, ts, serialize)
         return path
     if container.startswith("rosbag2"):
         plugin = StoragePlugin.MCAP if container.endswith("mcap") else StoragePlugin.SQLITE3
         with Writer2(path, version=9, storage_plugin=plugin) as w:
-            conns = {}
-            for topic, t, typ, msg in msgs:
-                if topic not in conns:
-                    conns[topic] = w.add_connection(topic, typ, typestore=ts)
-                w.write(conns[topic], t, serialize(msg, typ))
+            _write_all(w, msgs, ts, serialize)
         return path
     path = path.with_suffix(".mcap")
     with open(path, "wb") as f:

@@ -8,12 +8,12 @@ grows by one entry per 256 kB chunk)."""
 from __future__ import annotations
 
 import pathlib
-import tracemalloc
 
 import pytest
 
 from tactile_cli.analysis import fit_file
 from tactile_cli.bench.longrec import driver_recording, tiled_run
+from tactile_cli.bench.offline import peak_bytes
 from tactile_cli.recording.inspect import describe
 from tactile_cli.recording.samples import REORDER_FRAMES
 from tactile_cli.views.fit import FitOutput
@@ -22,13 +22,7 @@ from tactile_cli.views.table1 import table_rows
 SAMPLE = pathlib.Path(__file__).resolve().parents[1] / "recordings" / "ellipse.mcap"
 
 
-def peak(fn) -> int:
-    tracemalloc.start()
-    try:
-        fn()
-        return tracemalloc.get_traced_memory()[1]
-    finally:
-        tracemalloc.stop()
+peak = peak_bytes
 
 
 def _fit_json(path):
@@ -89,6 +83,6 @@ def test_fit_of_a_run_with_truth_grows_by_a_few_numbers_per_iteration(runs, tmp_
     # 100 kB, whichever chunk they fall in); from 1600 to 3200 it grows by the 8 doubles per
     # fitted iteration (4 methods, 2 fingers) that the evaluation keeps for its medians
     short, longer = runs[1], tiled_run(SAMPLE, tmp_path / "r3200.mcap", 3200)
-    _fit_json(runs[0])
+    _fit_json(longer)  # warm up: whatever the reader and the fits keep once sized for the longest
     grow = peak(lambda: _fit_json(longer)) - peak(lambda: _fit_json(short))
     assert grow / 1600 < 150  # bytes per iteration: the curvature errors kept for their median

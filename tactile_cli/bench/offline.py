@@ -44,7 +44,8 @@ def _median_time(fn, repeat: int) -> tuple[float, object]:
     return statistics.median(times), out
 
 
-def _peak_bytes(fn) -> int:
+def peak_bytes(fn) -> int:
+    """The tracemalloc peak (bytes) of ``fn()``."""
     tracemalloc.start()
     try:
         fn()
@@ -114,8 +115,8 @@ def main(argv=None) -> int:
         quiet = lambda text: None  # noqa: E731
         t_rep, _ = _median_time(lambda: table_rows(files, quiet), max(1, r // 2))
         table_rows(files * 2, quiet)  # warm up: the first CI imports scipy.stats (~25 MiB, once)
-        peak1 = _peak_bytes(lambda: table_rows(files, quiet))
-        peak5 = _peak_bytes(lambda: table_rows(files * 5, quiet))
+        peak1 = peak_bytes(lambda: table_rows(files, quiet))
+        peak5 = peak_bytes(lambda: table_rows(files * 5, quiet))
         print(f"\n## tactile report ({len(files)} recordings)\n")
         print("| measure | value |\n|---|---:|")
         print(f"| time, {len(files)} files | {t_rep * 1e3:.0f} ms ({t_rep * 1e3 / len(files):.0f} ms per file) |")
