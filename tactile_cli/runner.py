@@ -196,11 +196,11 @@ def _fault(plant, start_pose, drop_distance_m: float) -> Stop | None:
 
 
 def _segment_summary(index: int, seg: Segment, steps, stop: Stop, plant, state, start_pose) -> SegmentSummary:
-    forces = np.array([s.force_n for s in steps if s.d_m == s.d_m])
+    measured = [s for s in steps if s.d_m == s.d_m]  # the steps with a contact line
+    forces = np.array([s.force_n for s in measured])
     needed = FrictionNeeded()
-    for s in steps:
-        if s.d_m == s.d_m:
-            needed.add(s.p_contact_w, s.normal_w)
+    for s in measured:
+        needed.add(s.p_contact_w, s.normal_w)
     return SegmentSummary(
         segment=index,
         gamma_target_rad=seg.gamma_rad,

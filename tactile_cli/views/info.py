@@ -38,12 +38,7 @@ def format_info(data: dict, style: str = "text") -> str:
                  f"N m/rad ({c['joint_stiffness']})")
     lines.append(f"truth        {'yes (/truth/object_pose, /truth/contacts)' if d['truth'] else 'no'}")
     st = d["status"]
-    lines.append("status       " + ("none (not made by simulate)" if st is None else
-                                    f"{st.get('reason', '?')}, {st.get('iterations', '?')} iterations"
-                                    + (f", {st['segments_reached']} of {st['segments']} segments reached their target"
-                                       if "segments_reached" in st and "segments" in st else "")
-                                    + (f", mu needed {st['friction_needed'].replace(',', ', ')} per segment"
-                                       if st.get("friction_needed") else "")))
+    lines.append("status       " + _status(st))
     run = d["run"]
     if run:
         shown = ", ".join(f"{k.removeprefix('paper.')} = {run[k]}" for k in RUN_KEYS if k in run)
@@ -73,3 +68,15 @@ def _samples_lines(d: dict) -> list[str]:
     f1, f2 = d["pads"]["matrices"]
     lines.append(f"pads         f1 = matrix {f1}, f2 = matrix {f2} ({d['pads']['source']})")
     return lines
+
+
+def _status(st: dict | None) -> str:
+    """The ``tactile.status`` line: how the run ended, its segments, the no-slip check."""
+    if st is None:
+        return "none (not made by simulate)"
+    parts = [st.get("reason", "?"), f"{st.get('iterations', '?')} iterations"]
+    if "segments_reached" in st and "segments" in st:
+        parts.append(f"{st['segments_reached']} of {st['segments']} segments reached their target")
+    if st.get("friction_needed"):
+        parts.append(f"mu needed {st['friction_needed'].replace(',', ', ')} per segment")
+    return ", ".join(parts)
