@@ -49,7 +49,11 @@ class SegmentSummary:
 
 @dataclass(frozen=True)
 class WallTimes:
-    """Wall-clock seconds a run spent in each part."""
+    """Wall-clock seconds a run spent in each part: ``physics`` every plant motion after the
+    grasp (an iteration's, and the holds between segments), ``sensor`` the measurements and
+    the truth, ``controller`` Algorithm 1's steps, ``logging`` every message written during
+    the iterations (the timing messages too), ``grasp`` the blind grasp. Not in any part: the
+    plant's construction, opening and closing the recording, the per-iteration fault check."""
 
     physics: float = 0.0
     sensor: float = 0.0
@@ -136,14 +140,18 @@ def run(config: RunConfig, sink=None, progress=None, stop_requested=None) -> Run
         target = Target(seg.gamma_rad, seg.use_curvatures, index, config.max_iterations_per_segment)
         state, steps, stop = _segment(plant, state, target, config, sink, wall, progress, stop_requested, start_pose)
         if stop.termination in (Termination.CONTACT_LOST, Termination.DEGENERATE):
+            t0 = time.perf_counter()
             plant.advance(0.2)  # was the object let go? (truth, for the run's reason only)
+            wall["physics"] += time.perf_counter() - t0
             fault = _fault(plant, start_pose, drop)
             stop = Stop(fault.termination, fault.detail, stop) if fault is not None else stop
         summaries.append(_segment_summary(index, seg, steps, stop, plant, state, start_pose))
         if stop.termination.ends_run:
             ended = stop
             break
+        t0 = time.perf_counter()
         plant.advance()  # the hand holds still for one motion time between segments
+        wall["physics"] += time.perf_counter() - t0
     total = sum(s.iterations for s in summaries)
     return RunSummary(config.spec.name, config.seed, tuple(summaries), total, plant.time_ns * 1e-9, ended,
                       WallTimes(**wall), plant.steps)
@@ -171,10 +179,11 @@ def _segment(plant, state, target, config, sink, wall, progress, stop_requested,
             plant.command(cmd.q_target_rad)
             plant.advance()
             physics = time.perf_counter() - t_d
+        t_e = time.perf_counter()
         sink.write_timing(TimingRecord(meas.stamp_ns, cmd.record.iteration, t_c - t_b, physics, t_b - t_a, t_d - t_c))
         wall["sensor"] += t_b - t_a
         wall["controller"] += t_c - t_b
-        wall["logging"] += t_d - t_c
+        wall["logging"] += t_d - t_c + time.perf_counter() - t_e  # the timing message too (its record cannot hold it)
         wall["physics"] += physics
         if progress is not None:
             progress(target.segment, cmd.record)

@@ -12,7 +12,10 @@ the repeats (the table shows the fastest run's split).
 loops do, without pymunk's ``Space.step`` wrapper),
 ``controller_us`` (median controller step over every iteration of every run: observe, fits,
 targets, IK), ``logging_share``, ``sensor_share``, ``physics_share`` and ``controller_share``
-(of the whole run, medians over runs), and the run's size.
+(of the whole run, medians over runs), ``ratio_floor`` (median over runs of the ratio the run
+would have if its physics part cost no more than the bare stepping: what the per-iteration
+work outside the physics alone costs; no change inside the physics loops can take the ratio
+below it), and the run's size.
 """
 
 from __future__ import annotations
@@ -50,6 +53,12 @@ def bare_stepping(config, steps: int, block: int = 500) -> tuple[float, float]:
             c_step(c_space, dt)
         bare, c_level, done = bare + t1 - t0, c_level + time.perf_counter() - t1, done + n
     return bare, c_level
+
+
+def floor_ratio(total_s: float, physics_s: float, bare_s: float) -> float:
+    """The ratio of a run of ``total_s`` whose physics part (``physics_s``) took only the bare
+    stepping's ``bare_s``: the lower bound the work outside the physics loops sets."""
+    return (total_s - max(physics_s - bare_s, 0.0)) / bare_s
 
 
 class _KeepTiming:
@@ -107,6 +116,7 @@ def measure(config, repeat: int) -> tuple[list, dict]:
         "physics_share": round(share["physics"], 4), "controller_share": round(share["controller"], 4),
         "total_s": round(med(r[0] for r in rows), 4), "bare_s": round(med(r[1] for r in rows), 4),
         "ratio_c": round(med(r[0] / r[4] for r in rows), 3), "bare_c_s": round(med(r[4] for r in rows), 4),
+        "ratio_floor": round(med(floor_ratio(r[0], r[2].wall.physics, r[1]) for r in rows), 3),
     }
     return rows, figures
 
@@ -146,6 +156,8 @@ def main(argv=None) -> int:
     print()
     print(f"ratio whole run / bare pymunk stepping: {total / bare:.2f}x "
           f"(median over runs {figures['ratio']:.2f}x; against cpSpaceStep {figures['ratio_c']:.2f}x)")
+    print(f"with physics at the bare stepping's cost, the run would be {figures['ratio_floor']:.2f}x "
+          "(median; the floor the work outside the physics loops sets)")
     print(f"controller step: median {figures['controller_us']:.0f} us; shares of the run (medians): logging "
           f"{100 * figures['logging_share']:.1f} %, sensor {100 * figures['sensor_share']:.1f} %, physics "
           f"{100 * figures['physics_share']:.1f} %, controller {100 * figures['controller_share']:.1f} %")
