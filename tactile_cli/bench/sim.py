@@ -13,9 +13,9 @@ loops do, without pymunk's ``Space.step`` wrapper),
 ``controller_us`` (median controller step over every iteration of every run: observe, fits,
 targets, IK), ``logging_share``, ``sensor_share``, ``physics_share`` and ``controller_share``
 (of the whole run, medians over runs), ``ratio_floor`` (median over runs of the ratio the run
-would have if its physics part cost no more than the bare stepping: what the per-iteration
-work outside the physics alone costs; no change inside the physics loops can take the ratio
-below it), and the run's size.
+would have if its physics and its blind grasp cost no more than their bare stepping: what the
+rest of the run costs alone; no change inside the physics loops can take the ratio below it),
+and the run's size.
 """
 
 from __future__ import annotations
@@ -55,10 +55,13 @@ def bare_stepping(config, steps: int, block: int = 500) -> tuple[float, float]:
     return bare, c_level
 
 
-def floor_ratio(total_s: float, physics_s: float, bare_s: float) -> float:
-    """The ratio of a run of ``total_s`` whose physics part (``physics_s``) took only the bare
-    stepping's ``bare_s``: the lower bound the work outside the physics loops sets."""
-    return (total_s - max(physics_s - bare_s, 0.0)) / bare_s
+def floor_ratio(total_s: float, stepping_s: float, bare_s: float) -> float:
+    """The ratio of a run of ``total_s`` whose parts that step the physics (``stepping_s``: the
+    iterations' physics and the blind grasp, whose steps the bare stepping ``bare_s`` counts
+    too) took only the bare stepping: the lower bound the rest of the run sets (the
+    controller, the sensor model, logging, setup; the grasp's own few measurements are
+    counted as stepping, so the bound is, if anything, low)."""
+    return (total_s - max(stepping_s - bare_s, 0.0)) / bare_s
 
 
 class _KeepTiming:
@@ -116,7 +119,7 @@ def measure(config, repeat: int) -> tuple[list, dict]:
         "physics_share": round(share["physics"], 4), "controller_share": round(share["controller"], 4),
         "total_s": round(med(r[0] for r in rows), 4), "bare_s": round(med(r[1] for r in rows), 4),
         "ratio_c": round(med(r[0] / r[4] for r in rows), 3), "bare_c_s": round(med(r[4] for r in rows), 4),
-        "ratio_floor": round(med(floor_ratio(r[0], r[2].wall.physics, r[1]) for r in rows), 3),
+        "ratio_floor": round(med(floor_ratio(r[0], r[2].wall.physics + r[2].wall.grasp, r[1]) for r in rows), 3),
     }
     return rows, figures
 
@@ -156,8 +159,8 @@ def main(argv=None) -> int:
     print()
     print(f"ratio whole run / bare pymunk stepping: {total / bare:.2f}x "
           f"(median over runs {figures['ratio']:.2f}x; against cpSpaceStep {figures['ratio_c']:.2f}x)")
-    print(f"with physics at the bare stepping's cost, the run would be {figures['ratio_floor']:.2f}x "
-          "(median; the floor the work outside the physics loops sets)")
+    print(f"with its physics and grasp at the bare stepping's cost, the run would be {figures['ratio_floor']:.2f}x "
+          "(median; the floor the rest of the run sets)")
     print(f"controller step: median {figures['controller_us']:.0f} us; shares of the run (medians): logging "
           f"{100 * figures['logging_share']:.1f} %, sensor {100 * figures['sensor_share']:.1f} %, physics "
           f"{100 * figures['physics_share']:.1f} %, controller {100 * figures['controller_share']:.1f} %")
