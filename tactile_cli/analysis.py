@@ -70,7 +70,7 @@ def iter_fits(measurements: Iterable, params: ControllerParams, hand: HandGeomet
     for k, meas in enumerate(measurements):
         state, obs = observe(state, meas, params, hand, layout)
         if isinstance(obs, Stop):
-            yield IterationFit(k, meas.stamp_ns, None, obs, ()), {}
+            yield IterationFit(k, meas.stamp_ns, None, obs, ()), dict.fromkeys(extra_methods, ())
             continue
         ready = len(obs.windows[0]) >= 3
         fits = tuple(fit_fingers(obs, params, method)) if ready else ()

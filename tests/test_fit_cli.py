@@ -365,3 +365,14 @@ def test_calibration_given_for_a_recording_without_one(tmp_path):
     assert rigid.exit_code == 0 and "no joint calibration" not in rigid.stderr
     assert strict_json(rigid.stdout)["fingers"] != strict_json(base.stdout)["fingers"]
     assert invoke("fit", path, "--force-per-count-mn", "-1").exit_code == 2
+
+
+def test_a_recording_with_truth_and_an_unusable_sample_is_scored_without_it():
+    # a calibration that leaves some samples below the contact threshold: their fits are
+    # skipped by every method scored against the truth (this once raised KeyError)
+    result = CliRunner().invoke(fit, [str(ELLIPSE), "--format", "json", "--force-per-count-mn", "0.01"],
+                                catch_exceptions=False)
+    assert result.exit_code == 0, result.output
+    data = strict_json(result.stdout)
+    assert any(it["skipped"] for it in data["iterations"])
+    assert set(data["methods"]) == set(FIT_METHODS)
