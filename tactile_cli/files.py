@@ -36,7 +36,8 @@ def _umask_mode() -> int:
 
 def check_output(path: str | os.PathLike, force: bool = False, inputs=()) -> Path:
     """Check that ``path`` may be written: its folder exists and is writable, it is not a
-    folder or a special file, not one of ``inputs``, and exists only with ``force``.
+    folder or a special file, not one of ``inputs`` nor an existing file inside an input
+    folder (a rosbag2 recording's files), and exists only with ``force``.
 
     Returns the path (symbolic links resolved to what they point at). Raises OutputError.
     """
@@ -73,11 +74,19 @@ def check_output(path: str | os.PathLike, force: bool = False, inputs=()) -> Pat
             try:
                 if os.path.samefile(out, inp):
                     raise OutputError(text, f"{out} is an input of this command: not overwritten")
+                if os.path.isdir(inp) and _inside(out, inp):  # a rosbag2 folder's metadata or storage
+                    raise OutputError(text, f"{out} is in {inp}, an input of this command: not overwritten")
             except OSError:
                 continue
         if not force:
             raise OutputError(text, f"{out} exists (use --force to overwrite)")
     return out
+
+
+def _inside(path: Path, folder) -> bool:
+    """Whether the existing file ``path`` is somewhere under ``folder`` (links resolved)."""
+    here, top = Path(os.path.realpath(path)), Path(os.path.realpath(folder))
+    return top in here.parents
 
 
 def check_folder(path: str | os.PathLike, create: bool = True) -> Path:

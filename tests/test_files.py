@@ -71,6 +71,22 @@ def test_refuses_folders_devices_fifos_and_inputs(tmp_path):
         check_output(tmp_path / ("x" * 300), force=True)
 
 
+def test_the_files_of_an_input_folder_are_not_overwritten(tmp_path):
+    bag = tmp_path / "bag"  # a rosbag2 recording: a folder of metadata and storage files
+    (bag / "sub").mkdir(parents=True)
+    for name in ("metadata.yaml", "bag_0.db3", "sub/x.mcap"):
+        (bag / name).write_bytes(b"data")
+    (tmp_path / "elsewhere.json").write_bytes(b"old")
+    link = tmp_path / "link.db3"
+    link.symlink_to(bag / "bag_0.db3")
+    for path in (bag / "metadata.yaml", bag / "bag_0.db3", bag / "sub" / "x.mcap", link):
+        with pytest.raises(OutputError, match="an input of this command"):
+            check_output(path, force=True, inputs=(bag,))
+    assert all((bag / n).read_bytes() == b"data" for n in ("metadata.yaml", "bag_0.db3", "sub/x.mcap"))
+    assert check_output(bag / "fit.json", inputs=(bag,)) == bag / "fit.json"  # a new file beside them may be written
+    assert check_output(tmp_path / "elsewhere.json", force=True, inputs=(bag,)).name == "elsewhere.json"
+
+
 def test_the_folder_check_creates_one_level_and_refuses_files(tmp_path):
     assert check_folder(tmp_path / "new").is_dir()
     (tmp_path / "file").write_text("x")
