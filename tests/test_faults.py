@@ -106,6 +106,27 @@ def test_a_stop_signal_finishes_the_recording_and_exits_128_plus_n(tmp_path, sig
     assert len(rec.steps) > 10 and len(rec.measurements) >= len(rec.steps) - 1
 
 
+def test_an_interrupted_run_does_not_replace_the_recording_it_was_forced_over(tmp_path):
+    """--force over a recording, then Ctrl-C: the old file stays, the run so far beside it."""
+    out = tmp_path / "long.mcap"
+    out.write_bytes(b"a complete recording")
+    cmd = [sys.executable, "-m", "tactile_cli", "simulate", "--object", "circle", "--dgamma-deg", "0.01", "--patience",
+           "100000", "--protocol", "+5c", "--max-iterations", "2000", "--force", "-o", str(out)]
+    proc = subprocess.Popen(cmd, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    deadline = time.time() + 60
+    while time.time() < deadline and not list(tmp_path.glob(".long.mcap.*.part")):
+        time.sleep(0.05)
+    time.sleep(1.0)
+    proc.send_signal(signal.SIGINT)
+    _, err = proc.communicate(timeout=60)
+    assert proc.returncode == 128 + signal.SIGINT, err
+    assert out.read_bytes() == b"a complete recording"
+    (part,) = tmp_path.glob(".long.mcap.*.part")
+    assert str(part) in err and f"{out} is left as it was" in err and "Traceback" not in err
+    rec = read_recording(part)
+    assert rec.metadata["tactile.status"]["reason"] == "interrupted" and len(rec.steps) > 10
+
+
 def test_diverged_physics_ends_the_run_with_that_reason(tmp_path, monkeypatch):
     from tactile_cli.plant import world as plant_module
     from tactile_cli.objects import make_object

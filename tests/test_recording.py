@@ -244,21 +244,27 @@ def test_final_path_appears_only_at_close(tmp_path):
 @pytest.mark.parametrize("exc, reason", [(ValueError("boom\nsecond line"),
                                           "error: ValueError: boom second line"),
                                          (KeyboardInterrupt(), "interrupted")])
-def test_exception_in_with_block_finishes_the_file(tmp_path, exc, reason):
-    """An interrupt lands at the target (marked); an error stays in the temporary file, and
-    a file already at the target is not replaced by an error stub."""
+@pytest.mark.parametrize("existing", [False, True])
+def test_exception_in_with_block_finishes_the_file(tmp_path, exc, reason, existing):
+    """An interrupt lands at the target (marked) unless a file was there already; an error
+    stays in the temporary file; a file already at the target is replaced by neither."""
     path = tmp_path / "run.mcap"
-    path.write_bytes(b"a good recording")
+    if existing:
+        path.write_bytes(b"a good recording")
     with pytest.raises(type(exc)) as info:
         with rec.RecordingWriter(path, metadata=METADATA, force=True) as w:
             for k in range(3):
                 write_iteration(w, k)
             raise exc
-    if isinstance(exc, KeyboardInterrupt):
-        assert not w.part_path.exists()
+    if isinstance(exc, KeyboardInterrupt) and not existing:
+        assert not w.part_path.exists() and info.value.recording == path
     else:
-        assert path.read_bytes() == b"a good recording" and w.part_path.exists()
-        assert str(w.part_path) in " ".join(getattr(info.value, "__notes__", []))
+        assert w.part_path.exists()
+        assert path.read_bytes() == b"a good recording" if existing else not path.exists()
+        if isinstance(exc, KeyboardInterrupt):
+            assert info.value.recording == w.part_path
+        else:
+            assert str(w.part_path) in " ".join(getattr(info.value, "__notes__", []))
         path = w.part_path
     r = rec.read_recording(path)
     assert r.complete and len(r.measurements) == len(r.steps) == 3

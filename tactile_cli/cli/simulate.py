@@ -58,10 +58,12 @@ def simulate(config_file, output, force, quiet, **values):
     with StopSignals() as signals:
         try:
             summary = run_simulation(config, out, progress, signals.is_set, force=force)
-        except KeyboardInterrupt:
+        except KeyboardInterrupt as exc:
             progress and progress.close()
-            exit_interrupted(signals.exit_code, f"interrupted ({signals.name}): the recording so far is in {out} "
-                                                "(marked incomplete)")
+            kept = getattr(exc, "recording", out)
+            also = "" if kept == out else f"; {out} is left as it was"
+            exit_interrupted(signals.exit_code, f"interrupted ({signals.name}): the recording so far is in {kept} "
+                                                f"(marked incomplete){also}")
     progress and progress.close()
     stdout_write(format_summary(summary, out))
     if not summary.segments:

@@ -209,7 +209,10 @@ class RecordingWriter:
     * normally, without :meth:`close`: closes as complete;
     * by KeyboardInterrupt (Ctrl-C, and SIGTERM / SIGHUP, which the command line turns into
       one): finishes the file with ``complete = false, reason = interrupted`` and renames it
-      to ``path``, so the run so far is kept where the user asked for it;
+      to ``path``, so the run so far is kept where the user asked for it; if ``path`` held a
+      file when the writer opened (``force``), that file stays and the run so far is kept
+      under :attr:`part_path` instead. Either way the exception's ``recording`` attribute
+      names where it is;
     * by any other exception: finishes the file with ``reason = error: ...`` but leaves it
       under :attr:`part_path` (noted on the exception): ``path`` stays as it was. A full
       disk removes the temporary file instead.
@@ -229,6 +232,7 @@ class RecordingWriter:
         self._out = AtomicFile(path, force=force, inputs=inputs, raw=True)
         self.path = self._out.target
         self.part_path = self._out.path
+        self._replaces = self.path.exists()  # (with force) an interrupted run does not replace it
         self._file = _DirectFile(self._out.file, str(self._out.target))
         self._closed = False
         self._n_steps = 0
@@ -263,8 +267,11 @@ class RecordingWriter:
             self._closed = True
             self._out.discard()  # a full disk: do not leave the temporary file filling it
             return False
+        keep = not interrupted or self._replaces
+        if interrupted:  # where the run so far is, for the caller's message
+            exc.recording = self.part_path if keep else self.path
         try:
-            self.close(RunStatus(complete=False, reason=reason, iterations=self._n_steps), keep=not interrupted)
+            self.close(RunStatus(complete=False, reason=reason, iterations=self._n_steps), keep=keep)
         except Exception as close_exc:  # keep the original exception; note the second one
             self._out.discard() if isinstance(close_exc, OSError) and close_exc.errno == errno.ENOSPC else None
             if hasattr(exc, "add_note"):  # Python >= 3.11
