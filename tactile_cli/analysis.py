@@ -28,7 +28,7 @@ from .hand import HandGeometry
 from .outcomes import Stop
 from .pad import PadLayout
 from .params import ControllerParams
-from .recording import Selection, open_recording
+from .recording import Advice, Selection, open_recording
 
 __all__ = ["ONLINE_TOLERANCE", "CurvatureScore", "Evaluation", "FitReport", "FitResult", "FitSummary", "IterationFit",
            "OnlineCheck", "evaluate", "fit_file", "fit_recording", "iter_fits", "online_check", "refit"]
@@ -111,6 +111,8 @@ class FitSummary:
     last: list = field(default_factory=lambda: [(None, -1), (None, -1)])  # (fit, iteration) per finger
     last_points: list = field(default_factory=lambda: [0, 0])  # window lengths of the last usable sample
     needed: FrictionNeeded = field(default_factory=FrictionNeeded)  # the no-slip check (estimation.noslip)
+    #: per finger, the usable fits whose circle is concave (curvature < 0) and convex (> 0)
+    signs: list = field(default_factory=lambda: [[0, 0], [0, 0]])
 
     def add(self, it: IterationFit) -> None:
         self.n_iterations += 1
@@ -122,6 +124,14 @@ class FitSummary:
         for i, est in enumerate(it.fits):
             if est.usable:
                 self.last[i] = (est.fit, it.iteration)
+                k = est.fit.curvature_per_m
+                if k < 0 or k > 0:
+                    self.signs[i][k > 0] += 1
+
+    def concave(self) -> bool:
+        """Whether both fingers' usable fits are mostly concave (at least 5 each): the object
+        seen from the wrong side, as when the two pads are read the wrong way round."""
+        return all(c >= 5 and c > v for c, v in self.signs)
 
     def last_usable(self, finger: int) -> tuple[CircleFit | None, int]:
         """The last fit of a finger that the controller could use, and its iteration."""
@@ -170,7 +180,8 @@ def fit_file(path, method: str | None = None, window: int | None = None,
             params = replace(params, joint_stiffness_nm_per_rad=tuple(joint_stiffness_nm_per_rad))
         method = method or params.fit_method
         same_settings = (method == recorded.fit_method and params.window == recorded.window
-                         and params.joint_stiffness_nm_per_rad == recorded.joint_stiffness_nm_per_rad)
+                         and params.joint_stiffness_nm_per_rad == recorded.joint_stiffness_nm_per_rad
+                         and rec.as_recorded)  # the pads and calibration its controller read
         streams = rec.records({"truth", "steps"} if same_settings else {"truth"})
         truth = streams.get("truth")
         checker = OnlineChecker(streams["steps"]) if "steps" in streams and same_settings else None
@@ -192,6 +203,11 @@ def fit_file(path, method: str | None = None, window: int | None = None,
         assumed = [a for a in info.assumptions
                    if not (joint_stiffness_nm_per_rad is not None and getattr(a, "about", "") == "joint_stiffness")]
         warnings = [*assumed, *rec.warnings]
+        if summary.concave():
+            a, b = rec.pads
+            warnings.append(Advice(f"both fingers' circles are concave (negative curvature) in most usable fits, as "
+                                   f"when the pads are read the wrong way round: are matrices {a} and {b} the distal "
+                                   "pads of f1 and f2 in that order?", "pads", f"{b},{a}"))
     results = {m: ev.result() for m, ev in evaluators.items()}
     ok = results and results[method] is not None
     if online is not None and not online.agree:

@@ -376,3 +376,13 @@ def test_a_recording_with_truth_and_an_unusable_sample_is_scored_without_it():
     data = strict_json(result.stdout)
     assert any(it["skipped"] for it in data["iterations"])
     assert set(data["methods"]) == set(FIT_METHODS)
+
+
+def test_pads_read_the_wrong_way_round_are_named_and_not_blamed_on_the_code():
+    result = CliRunner().invoke(fit, [str(ELLIPSE), "--pads", "5,3"], catch_exceptions=False)
+    assert result.exit_code == 0, result.output
+    err = result.stderr
+    assert "both fingers' circles are concave" in err and "(use --pads 3,5)" in err
+    assert "another version of the code" not in err  # its steps came from other pads: not compared
+    right = CliRunner().invoke(fit, [str(ELLIPSE)], catch_exceptions=False)
+    assert "concave" not in right.stderr

@@ -140,8 +140,11 @@ class RecordingStream:
             self.warnings.append(f"format version {version}; this reader knows versions {', '.join(READABLE_VERSIONS)}")
         self.joint_topic = self._choose(TYPE_JOINT_STATE, selection.joint_topic, "joint_topic")
         self.tactile_topic = self._choose(TYPE_TACTILE, selection.tactile_topic, "tactile_topic")
-        self.pads = selection.pads or (V1_PADS if version == "1" else DRIVER_PADS)
+        default_pads = V1_PADS if version == "1" else DRIVER_PADS
+        self.pads = selection.pads or default_pads
         self.pads_chosen = selection.pads is not None
+        #: the pads and calibration the recording's own controller read (what its steps came from)
+        self.as_recorded = tuple(self.pads) == tuple(default_pads) and selection.calibration.force_per_count_n is None
         wanted = []
         have = set(src.topics)
         if "steps" in topics and TOPIC_STEP in have:
@@ -260,7 +263,7 @@ class RecordingStream:
             which = " and ".join(map(str, unloaded))
             loaded = f"matrix {others[0]} does" if len(others) == 1 else f"matrices {', '.join(map(str, others))} do"
             out.append(Advice(f"the pads read are matrices {self.pads[0]} and {self.pads[1]}; matrix {which} never "
-                              f"carries load, {loaded} (which matrices are the distal pads of f1 and f2?)",
+                              f"carries load, {loaded} (which matrices are the distal pads of f1 and f2, in that order?)",
                               "pads", ",".join(map(str, suggestion))))
 
     # ------------------------------------------------------------------ the other topics
