@@ -170,3 +170,31 @@ def test_a_killed_ros1_recorder_and_a_truncated_bag_are_one_line(fixtures, tmp_p
     with pytest.raises(RecordingError, match="truncated"):
         read_recording(folder)
     assert len(read_recording(inner).measurements) > 100  # the mcap library reads what is left
+
+
+def test_other_publishers_and_effort_messages_on_the_joint_topic_are_skipped(sample, tmp_path):
+    """An arm driver sharing /joint_states (its own stamps, delivered with jitter, so that
+    they step back in log order) and hand messages of efforts only (legal: empty positions)."""
+    ts = fx.typestore(True)
+    JS = ts.types[fx.JOINTS_TYPE]
+    msgs = fx.driver_messages(sample.measurements[:40], ros1=True)
+    plain = fx.write(None, tmp_path / "plain", "bag", messages=msgs)
+    rng = np.random.default_rng(3)
+    t0, t1 = msgs[0][1], msgs[-1][1]
+    extra = []
+    for k, t in enumerate(range(t0, t1, 10_000_000)):  # 100 Hz
+        stamp = t - int(rng.integers(0, 3_000_000))  # stamped up to 3 ms before its delivery
+        extra.append(("/joint_states", t, fx.JOINTS_TYPE,
+                      JS(header=fx._header(ts, stamp, True, k), name=["arm_joint_1", "arm_joint_2"],
+                         position=np.array([0.1, 0.2]), velocity=np.array([]), effort=np.array([]))))
+    for topic, t, typ, m in msgs:
+        if topic == "/joint_states" and len(m.name) > 1:  # the hand's efforts alone, just after
+            extra.append((topic, t + 500, typ, JS(header=m.header, name=list(m.name), position=np.array([]),
+                                                  velocity=np.array([]), effort=np.zeros(len(m.name)))))
+    mixed = fx.write(None, tmp_path / "mixed", "bag", messages=sorted(msgs + extra, key=lambda x: x[1]))
+    a, b = (invoke("fit", p, "--format", "json") for p in (plain, mixed))
+    assert a.exit_code == 0 and b.exit_code == 0, b.output
+    assert strict_json(a.stdout)["fingers"] == strict_json(b.stdout)["fingers"]
+    assert "40 /joint_states messages of the hand's joints hold no positions and were skipped" in b.stderr
+    info = strict_json(invoke("info", mixed, "--format", "json").stdout)
+    assert info["joint_states"]["other_publishers"] == len(extra) - 40

@@ -186,6 +186,7 @@ def _describe(path, selection: Selection | None) -> dict:
             "start_ns": start, "duration_s": (end - start) / NS if start is not None else None,
             "topics": topics,
             "joint_states": {"topic": rec.joint_topic, "messages": stats["joint_messages"],
+                             "other_publishers": stats["joint_foreign"],
                              "samples": stats["joint_samples"], "rate_hz": joint_rate},
             "tactile": {"topic": rec.tactile_topic, "frames": tap.frames.n, "rate_hz": tap.frames.rate_hz(),
                         "period_ms": tap.frames.period_ms()},

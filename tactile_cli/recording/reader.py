@@ -221,6 +221,7 @@ class RecordingStream:
                               None if frame.stamp_ns == sample.stamp_ns else frame.stamp_ns)
         self.loaded, self.used = pads.loaded, pads.frames
         self.stats = {"joint_messages": merger.messages, "joint_samples": merger.samples,
+                      "joint_foreign": merger.foreign,
                       "joint_span_ns": merger.span_ns, "frames": counter["frames"], "pairs": stats.pairs,
                       "rule": stats.rule}
         self._measurement_warnings(merger, pads, counter, stats)
@@ -246,6 +247,9 @@ class RecordingStream:
             out.append(f"{unused} of {counter['frames']} tactile frames have no joint state ({rule}) and were dropped")
         if counter["late"] or counter["broken"]:
             out.append(f"{counter['late'] + counter['broken']} tactile frames out of order or unreadable were dropped")
+        if merger.without_positions:
+            out.append(f"{merger.without_positions} {self.joint_topic} messages of the hand's joints hold no "
+                       "positions and were skipped")
         if merger.conflicts:
             out.append(f"{merger.conflicts} joint values given twice at one stamp with different values: "
                        "the first was used")

@@ -7,7 +7,9 @@ Streaming: each stage takes and gives iterators in time order and holds a few me
   subset of the joints, matched by name in any order. A joint sample is complete when each
   of the four finger joints (:data:`~tactile_cli.records.JOINT_NAMES`) has a value newer than
   the previous sample's; it takes the stamp of the message that completed it. Messages
-  without finger joints (the mimic joint, the thumb alone) only update the knuckle.
+  without finger joints (the mimic joint, the thumb alone) only update the knuckle;
+  messages without any of the hand's joints (another publisher on the topic) and messages
+  with names but no positions (efforts only) are skipped and counted.
 * :class:`PadReader`: the two distal pads of a tactile frame, by matrix id; frames whose
   counts are outside ``0 ... max_count`` are dropped and counted; the load of every matrix
   is counted, so that pads chosen wrongly can be named.
@@ -28,8 +30,10 @@ import numpy as np
 from ..errors import RecordingError
 from ..records import JOINT_NAMES, KNUCKLE_JOINT
 from .fast import decode_tactile, peek_stamp
-from .schema import DISTAL_CELLS, MIMIC_JOINT
+from .schema import DISTAL_CELLS, MIMIC_JOINT, THUMB_JOINTS
 
+#: the joints that make a JointState the hand's (fingers, thumb, the knuckle and its mimic)
+_HAND_JOINTS = frozenset((*JOINT_NAMES, *THUMB_JOINTS, KNUCKLE_JOINT, MIMIC_JOINT))
 #: tactile frames held to put slightly out-of-order frames back in order
 REORDER_FRAMES = 32
 #: frame periods over which the median period (the nearest rule's tolerance) is taken
@@ -72,6 +76,8 @@ class JointMerger:
     knuckle_off_rad: float = 0.0
     names_seen: set = field(default_factory=set)
     conflicts: int = 0
+    foreign: int = 0  # messages without any of the hand's joints (skipped)
+    without_positions: int = 0  # hand messages with names but no positions (skipped)
     first_ns: int | None = None
     last_ns: int | None = None
 
@@ -88,6 +94,13 @@ class JointMerger:
             stamp = msg.header.stamp.sec * 1_000_000_000 + msg.header.stamp.nanosec
             names, pos = list(msg.name), msg.position
             self.messages += 1
+            if _HAND_JOINTS.isdisjoint(names):  # another publisher on the topic (an arm, a base)
+                self.names_seen.update(names)
+                self.foreign += 1
+                continue
+            if not len(pos):  # legal: a message of efforts (or velocities) only
+                self.without_positions += 1
+                continue
             if len(pos) != len(names):
                 raise self._error(f"message has {len(pos)} positions for {len(names)} joint names")
             if group_stamp is not None and stamp != group_stamp:

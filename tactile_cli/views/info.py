@@ -51,8 +51,9 @@ def format_info(data: dict, style: str = "text") -> str:
 def _samples_lines(d: dict) -> list[str]:
     lines = []
     js, tac, samples = d["joint_states"], d["tactile"], d["samples"]
+    other = f"; {js['other_publishers']} without the hand's joints, skipped" if js.get("other_publishers") else ""
     lines.append(f"joints       {js['topic']}: {js['samples']} samples at {_rate(js['rate_hz'])} "
-                 f"(from {js['messages']} messages, merged by name)")
+                 f"(from {js['messages']} messages, merged by name{other})")
     period = tac["period_ms"]
     jitter = "" if period is None else (f"; period {period['mean']:.1f} ms ± {period['std']:.1f} ms "
                                         f"({period['min']:.1f} ... {period['max']:.1f})")
