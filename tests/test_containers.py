@@ -198,3 +198,45 @@ def test_other_publishers_and_effort_messages_on_the_joint_topic_are_skipped(sam
     assert "40 /joint_states messages of the hand's joints hold no positions and were skipped" in b.stderr
     info = strict_json(invoke("info", mixed, "--format", "json").stdout)
     assert info["joint_states"]["other_publishers"] == len(extra) - 40
+
+
+def _restamped(msgs, ts, topic_kind, shift_ns=None):
+    """``msgs`` with the header stamps of one kind of message (``"joints"`` or ``"tactile"``)
+    set to 0 (``shift_ns`` None) or moved by ``shift_ns``."""
+    import dataclasses
+
+    out = []
+    for topic, t, typ, m in msgs:
+        if (typ == fx.JOINTS_TYPE) == (topic_kind == "joints"):
+            old = m.header.stamp.sec * 10**9 + m.header.stamp.nanosec
+            m = dataclasses.replace(m, header=fx._header(ts, 0 if shift_ns is None else old + shift_ns, True))
+        out.append((topic, t, typ, m))
+    return out
+
+
+@pytest.mark.parametrize("kinds", [("joints",), ("tactile",), ("joints", "tactile")])
+def test_header_stamps_left_at_zero_are_replaced_by_the_log_times(sample, tmp_path, kinds):
+    ts = fx.typestore(True)
+    msgs = fx.driver_messages(sample.measurements[:40], ros1=True)
+    plain = fx.write(None, tmp_path / "plain", "bag", messages=msgs)
+    for kind in kinds:
+        msgs = _restamped(msgs, ts, kind)
+    zero = fx.write(None, tmp_path / "zero", "bag", messages=msgs)
+    a, b = (invoke("fit", p, "--format", "json") for p in (plain, zero))
+    assert b.exit_code == 0, b.output
+    assert len(strict_json(b.stdout)["iterations"]) == 40
+    assert strict_json(a.stdout)["fingers"] == strict_json(b.stdout)["fingers"]
+    if "joints" in kinds:
+        assert "80 of 80 /joint_states messages have no header stamp (0): their log time was used" in b.stderr
+    if "tactile" in kinds:
+        assert "79 of 79 tactile frames have no header stamp (0)" in b.stderr
+
+
+def test_tactile_stamps_on_another_clock_are_warned_about(sample, tmp_path):
+    ts = fx.typestore(True)
+    msgs = _restamped(fx.driver_messages(sample.measurements[:40], ros1=True), ts, "tactile", -4 * 10**9)
+    path = fx.write(None, tmp_path / "offset", "bag", messages=msgs)
+    result = invoke("fit", path)
+    assert "the tactile frames' header stamps run 4.000 s behind the joint states'" in result.stderr
+    plain = fx.write(None, tmp_path / "plain", "bag", messages=fx.driver_messages(sample.measurements[:40], ros1=True))
+    assert "header stamps run" not in invoke("fit", plain).stderr

@@ -39,8 +39,8 @@ from ..records import Measurement
 from .containers import Source, open_source
 from .metadata import META_FORMAT, META_STATUS, Calibration, decode
 from .rosmsgs import is_driver_type
-from .samples import Advice, JointMerger, Pairing, PadReader, frames_of, pair_exact, pair_nearest
-from .schema import (DRIVER_PADS, READABLE_VERSIONS, TOPIC_CONTACTS, TOPIC_POSE, TOPIC_STEP, TOPIC_TIMING, TOPIC_TYPES,
+from .samples import Advice, JointMerger, Lag, Pairing, PadReader, frames_of, pair_exact, pair_nearest
+from .schema import (DRIVER_PADS, NS, READABLE_VERSIONS, TOPIC_CONTACTS, TOPIC_POSE, TOPIC_STEP, TOPIC_TIMING, TOPIC_TYPES,
                      TYPE_JOINT_STATE, TYPE_TACTILE, V1_PADS)
 from .topics import Recording, record_streams
 
@@ -55,6 +55,8 @@ class Selection:
     calibration: Calibration = Calibration()
 
 
+#: joint and tactile delays (log time - header stamp) further apart than this are warned about
+LAG_WARNING_NS = 100_000_000
 _TOPIC_SETS = {"all": frozenset({"steps", "truth", "timing"}), "measurements": frozenset()}
 _KIND_TOPICS = {"steps": (TOPIC_STEP,), "truth": (TOPIC_POSE, TOPIC_CONTACTS), "timing": (TOPIC_TIMING,)}
 
@@ -209,7 +211,8 @@ class RecordingStream:
         pads = self._pad_reader()
         counter: Counter = Counter()
         encoding = self.source.topics[self.tactile_topic].encoding
-        frames = frames_of(self._demux.stream(self.tactile_topic), encoding, self.own, counter)
+        frame_lag = Lag()
+        frames = frames_of(self._demux.stream(self.tactile_topic), encoding, self.own, counter, frame_lag)
         stats = Pairing("as recorded" if self.own else "nearest")
         pairing = pair_exact if self.own else pair_nearest
         samples = merger.samples_of(self._demux.stream(self.joint_topic))
@@ -224,17 +227,30 @@ class RecordingStream:
                       "joint_foreign": merger.foreign,
                       "joint_span_ns": merger.span_ns, "frames": counter["frames"], "pairs": stats.pairs,
                       "rule": stats.rule}
-        self._measurement_warnings(merger, pads, counter, stats)
+        self._measurement_warnings(merger, pads, counter, stats, frame_lag)
 
-    def _measurement_warnings(self, merger: JointMerger, pads: PadReader, counter: Counter, stats: Pairing) -> None:
+    def _measurement_warnings(self, merger: JointMerger, pads: PadReader, counter: Counter, stats: Pairing,
+                              frame_lag: Lag) -> None:
         if not merger.messages:
             raise RecordingError(f"{self.path}: no {self.joint_topic} messages{self._hint()}", str(self.path))
         if not counter["frames"]:
             raise RecordingError(f"{self.path}: no {self.tactile_topic} messages{self._hint()}", str(self.path))
+        stamps = [f"{n} of {of} {what} have no header stamp (0): their log time was used"
+                  for n, of, what in ((merger.unstamped, merger.messages, f"{self.joint_topic} messages"),
+                                      (counter["unstamped"], counter["frames"], "tactile frames")) if n]
+        joint_lag, tactile_lag = merger.lag.median_ns, frame_lag.median_ns
+        if not self.own and joint_lag is not None and tactile_lag is not None \
+                and abs(tactile_lag - joint_lag) > LAG_WARNING_NS:
+            ahead = "behind" if tactile_lag > joint_lag else "ahead of"
+            stamps.append(f"the tactile frames' header stamps run {abs(tactile_lag - joint_lag) / NS:.3f} s {ahead} "
+                          "the joint states', relative to when each was logged (two clocks, or a late topic?): the "
+                          "pairing uses the header stamps")
         if not stats.pairs:
             raise RecordingError(f"{self.path}: no joint state matches a tactile frame in time "
-                                 f"({merger.samples} joint samples, {counter['frames']} frames)", str(self.path))
+                                 f"({merger.samples} joint samples, {counter['frames']} frames)"
+                                 + "".join(f"; {w}" for w in stamps), str(self.path))
         out = self.warnings
+        out += stamps
         if merger.knuckle_off_rad > math.radians(2.0):
             out.append(f"sdh_knuckle_joint is up to {math.degrees(merger.knuckle_off_rad):.1f} deg away from 90 deg "
                        "(the opposed pose the planar model assumes)")

@@ -36,6 +36,8 @@ from .schema import DISTAL_CELLS, MIMIC_JOINT, THUMB_JOINTS
 _HAND_JOINTS = frozenset((*JOINT_NAMES, *THUMB_JOINTS, KNUCKLE_JOINT, MIMIC_JOINT))
 #: tactile frames held to put slightly out-of-order frames back in order
 REORDER_FRAMES = 32
+#: messages of each topic whose delay (log time - header stamp) is compared (:class:`Lag`)
+LAG_MESSAGES = 200
 #: frame periods over which the median period (the nearest rule's tolerance) is taken
 PERIOD_WINDOW = 31
 
@@ -76,6 +78,8 @@ class JointMerger:
     knuckle_off_rad: float = 0.0
     names_seen: set = field(default_factory=set)
     conflicts: int = 0
+    unstamped: int = 0  # messages whose header stamp is 0 (their log time was used)
+    lag: "Lag" = field(default_factory=lambda: Lag())  # log time - header stamp, the first messages
     foreign: int = 0  # messages without any of the hand's joints (skipped)
     without_positions: int = 0  # hand messages with names but no positions (skipped)
     first_ns: int | None = None
@@ -89,11 +93,15 @@ class JointMerger:
         latest: dict[str, float] = {}
         fresh: set[str] = set()
         group_stamp, group = None, {}
-        for _, data in raw:
+        for log_time, data in raw:
             msg = self._decode(data)
             stamp = msg.header.stamp.sec * 1_000_000_000 + msg.header.stamp.nanosec
             names, pos = list(msg.name), msg.position
             self.messages += 1
+            if stamp == 0:  # an unset header (ROS time 0): the message's log time stands in
+                stamp = log_time
+                self.unstamped += 1
+            self.lag.add(log_time, stamp)
             if _HAND_JOINTS.isdisjoint(names):  # another publisher on the topic (an arm, a base)
                 self.names_seen.update(names)
                 self.foreign += 1
@@ -158,8 +166,27 @@ class JointMerger:
         return RecordingError(f"{self.path}: {self.topic} {text}", str(self.path))
 
 
-def frames_of(raw: Iterable[tuple[int, bytes]], encoding: str, by_log_time: bool, counter: dict) -> Iterator[Frame]:
-    """Tactile frames in key order (a small reorder buffer; later stragglers and repeats counted)."""
+class Lag:
+    """The delay of a topic's messages, log time - header stamp (ns), over its first
+    :data:`LAG_MESSAGES` messages: two topics whose delays differ by far more than a frame
+    period have their stamps on different clocks."""
+
+    def __init__(self):
+        self.values: list[int] = []
+
+    def add(self, log_time_ns: int, stamp_ns: int) -> None:
+        if len(self.values) < LAG_MESSAGES:
+            self.values.append(log_time_ns - stamp_ns)
+
+    @property
+    def median_ns(self) -> float | None:
+        return statistics.median(self.values) if self.values else None
+
+
+def frames_of(raw: Iterable[tuple[int, bytes]], encoding: str, by_log_time: bool, counter: dict,
+              lag: Lag | None = None) -> Iterator[Frame]:
+    """Tactile frames in key order (a small reorder buffer; later stragglers and repeats
+    counted); a header stamp of 0 is replaced by the log time (counted as ``unstamped``)."""
     heap: list = []
     last = None
     n = 0
@@ -179,6 +206,11 @@ def frames_of(raw: Iterable[tuple[int, bytes]], encoding: str, by_log_time: bool
         except Exception:
             counter["broken"] += 1
             continue
+        if stamp == 0:  # an unset header (ROS time 0): the message's log time stands in
+            stamp = log_time
+            counter["unstamped"] += 1
+        if lag is not None:
+            lag.add(log_time, stamp)
         key = log_time if by_log_time else stamp
         counter["frames"] += 1
         heapq.heappush(heap, (key, n, Frame(key, stamp, data)))
