@@ -98,7 +98,7 @@ class JointMerger:
             stamp = msg.header.stamp.sec * 1_000_000_000 + msg.header.stamp.nanosec
             names, pos = list(msg.name), msg.position
             self.messages += 1
-            if stamp == 0:  # an unset header (ROS time 0): the message's log time stands in
+            if stamp == 0 and log_time:  # an unset header (ROS time 0): the message's log time stands in
                 stamp = log_time
                 self.unstamped += 1
             self.lag.add(log_time, stamp)
@@ -206,7 +206,7 @@ def frames_of(raw: Iterable[tuple[int, bytes]], encoding: str, by_log_time: bool
         except Exception:
             counter["broken"] += 1
             continue
-        if stamp == 0:  # an unset header (ROS time 0): the message's log time stands in
+        if stamp == 0 and log_time:  # an unset header (ROS time 0): the message's log time stands in
             stamp = log_time
             counter["unstamped"] += 1
         if lag is not None:
