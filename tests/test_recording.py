@@ -461,7 +461,7 @@ def bad_case(name: str, tmp_path: pathlib.Path) -> pathlib.Path:
     ("no_joints", "no sensor_msgs/msg/JointState topic; found: /tactile_data"),
     ("wrong_type", "no sensor_msgs/msg/JointState topic; found: /joint_states (my_msgs/msg/JointState"),
     ("matrix_size", "matrix 3 is 6 x 12"),
-    ("matrix_missing", "has no matrix 5"),
+    ("matrix_missing", "no /tactile_data frame has both matrices 3 and 5 (the last has 3)"),
     ("array_length", "with 70 values"),
     ("nan_joint", "non-finite joint position"),
     ("inf_joint", "non-finite joint position"),
@@ -683,3 +683,37 @@ def test_int16_counts_out_of_range_are_refused():
     from tactile_cli.recording.writer import _counts
     ok = np.arange(78, dtype=np.int16).reshape(13, 6) * 52
     assert _counts(ok, "texels1").tolist() == ok.ravel().tolist()
+
+
+def test_frames_without_a_pad_or_with_a_pad_twice_are_dropped_and_counted(tmp_path):
+    stamps = range(0, 10_000, 1000)
+    joints = [joint_state(t, JOINT_NAMES, GOOD_Q) for t in stamps]
+    frames = []
+    for k, t in enumerate(stamps):
+        if k == 3:  # a frame without matrices
+            frames.append(tactile(t, []))
+        elif k == 6:  # an empty copy of matrix 3 before the pad: which one is the pad?
+            frames.append(tactile(t, [(3, 6, 13, [0] * 78), (3, 6, 13, COUNTS), (5, 6, 13, COUNTS)]))
+        else:
+            frames.append(distal(t, COUNTS, COUNTS))
+    r = rec.read_recording(write_raw(tmp_path / "x.mcap", joints=joints, frames=frames))
+    assert [m.stamp_ns for m in r.measurements] == [t for k, t in enumerate(stamps) if k not in (3, 6)]
+    assert "1 of 10 tactile frames lack matrix 3 or 5 and were dropped" in r.warnings
+    assert "1 of 10 tactile frames hold matrix 3 or 5 twice (which one is the pad?) and were dropped" in r.warnings
+    doubled = [tactile(t, [(3, 6, 13, COUNTS), (3, 6, 13, COUNTS), (5, 6, 13, COUNTS)]) for t in stamps]
+    with pytest.raises(rec.RecordingError, match="every /tactile_data frame holds matrix 3 or 5 twice"):
+        rec.read_recording(write_raw(tmp_path / "y.mcap", joints=joints, frames=doubled))
+
+
+@pytest.mark.parametrize("name", ["backwards", "nan_joint", "matrix_size"])
+def test_info_describes_a_recording_whose_samples_cannot_be_read(tmp_path, name):
+    from cli_helpers import invoke, strict_json
+
+    path = bad_case(name, tmp_path)
+    fit = invoke("fit", path)
+    assert fit.exit_code == 1
+    result = invoke("info", path, "--format", "json")
+    assert result.exit_code == 0, result.output
+    described = strict_json(result.stdout)
+    assert described["problem"] == fit.stderr.strip().removeprefix("Error: ")
+    assert {t["topic"] for t in described["topics"]} == {"/joint_states", "/tactile_data"}

@@ -17,7 +17,8 @@ from .fast import decode_tactile, peek_stamp
 from .metadata import META_HAND, META_RUN, META_SENSOR, META_STATUS
 from .containers import open_source
 from .metadata import decode
-from .reader import MissingTopicError, Selection, SelectionError, open_recording
+from ..errors import RecordingError
+from .reader import Selection, open_recording
 from .rosmsgs import is_driver_type
 from .schema import DRIVER_PADS, MATRIX_NAMES, NS, TOPIC_CONTACTS, TOPIC_POSE, V1_MATRIX_NAMES, V1_PADS
 
@@ -108,14 +109,15 @@ def _pads_source(rec) -> str:
 def describe(path, selection: Selection | None = None) -> dict:
     """Everything ``tactile info`` shows of one recording, as plain data (see the module docstring).
 
-    A recording without the joint states or the tactile frames (or with several candidate
-    topics) is still described, its topics and metadata, with ``"problem"`` saying what is
-    missing (``"problem_setting"``: the setting that would resolve it, if any). Raises
-    RecordingError (one line naming the file) when it cannot be read at all.
+    A recording whose samples cannot be read (no joint states or tactile frames, several
+    candidate topics, messages the samples cannot be made of) is still described, its topics
+    and metadata, with ``"problem"`` saying what is wrong (``"problem_setting"``: the setting
+    that would resolve it, if any). Raises RecordingError (one line naming the file) when it
+    cannot be read at all.
     """
     try:
         return _describe(path, selection)
-    except (SelectionError, MissingTopicError) as exc:
+    except RecordingError as exc:  # the container itself is read again: its own error if it cannot be
         return _topics_only(path, selection, exc)
 
 

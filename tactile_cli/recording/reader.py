@@ -269,6 +269,7 @@ class RecordingStream:
         if merger.conflicts:
             out.append(f"{merger.conflicts} joint values given twice at one stamp with different values: "
                        "the first was used")
+        out += pads.problems()
         if pads.out_of_range:
             out.append(f"{pads.out_of_range} tactile frames hold counts outside 0 ... {pads.max_count} (not a "
                        "12-bit DSA reading) and were dropped")

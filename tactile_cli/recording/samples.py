@@ -314,6 +314,9 @@ class PadReader:
     load_counts: float  # a matrix carries load when its counts sum to this or more
     frames: int = 0
     out_of_range: int = 0
+    missing: int = 0  # frames without one of the pads (dropped)
+    doubled: int = 0  # frames holding a pad's matrix id twice (dropped: which one is the pad?)
+    last_ids: tuple = ()  # the matrix ids of the last frame without a pad, for the error
     loaded: dict = field(default_factory=dict)  # matrix id -> frames with load
 
     def matrices(self, data: bytes) -> list:
@@ -332,18 +335,23 @@ class PadReader:
             raise RecordingError(f"{self.path}: cannot decode a {self.topic} message: "
                                  f"{' '.join(str(exc).split())[:120]}", str(self.path)) from None
         self.frames += 1
-        by_id = {}
+        by_id, twice = {}, False
         for mid, cx, cy, array in matrices:
+            twice |= int(mid) in by_id and int(mid) in self.pads
             by_id.setdefault(int(mid), (cx, cy, array))
             if int(np.sum(array, dtype=np.int64)) >= self.load_counts:
                 self.loaded[int(mid)] = self.loaded.get(int(mid), 0) + 1
+        if twice:
+            self.doubled += 1
+            return None
         out = []
         cx, cy = DISTAL_CELLS
         for mid in self.pads:
             m = by_id.get(mid)
-            if m is None:
-                raise RecordingError(f"{self.path}: {self.topic} frame at {frame.stamp_ns} ns has no matrix {mid} "
-                                     f"(it has {', '.join(map(str, sorted(by_id))) or 'none'})", str(self.path))
+            if m is None:  # dropped and counted; an error if no frame has the pads (:meth:`check`)
+                self.missing += 1
+                self.last_ids = tuple(sorted(by_id))
+                return None
             if (m[0], m[1]) != (cx, cy) or len(m[2]) != cx * cy:
                 raise RecordingError(f"{self.path}: {self.topic} matrix {mid} is {m[0]} x {m[1]} with {len(m[2])} "
                                      f"values, expected {cx} x {cy} with {cx * cy} (a distal pad)", str(self.path))
@@ -352,3 +360,20 @@ class PadReader:
             self.out_of_range += 1
             return None
         return tuple(a.astype(np.int64).reshape(cy, cx) for a in out)
+
+    def problems(self) -> list[str]:
+        """The warnings of the frames dropped; raises RecordingError when every frame was."""
+        a, b = self.pads
+        if self.frames and self.missing == self.frames:
+            raise RecordingError(f"{self.path}: no {self.topic} frame has both matrices {a} and {b} (the last "
+                                 f"has {', '.join(map(str, self.last_ids)) or 'none'})", str(self.path))
+        if self.frames and self.doubled == self.frames:
+            raise RecordingError(f"{self.path}: every {self.topic} frame holds matrix {a} or {b} twice",
+                                 str(self.path))
+        out = []
+        if self.missing:
+            out.append(f"{self.missing} of {self.frames} tactile frames lack matrix {a} or {b} and were dropped")
+        if self.doubled:
+            out.append(f"{self.doubled} of {self.frames} tactile frames hold matrix {a} or {b} twice (which one "
+                       "is the pad?) and were dropped")
+        return out
