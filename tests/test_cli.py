@@ -49,3 +49,29 @@ def test_fit_report_and_replay_do_not_load_the_simulator_or_the_viewers():
             "print(sorted(m for m in ('pymunk', 'rerun', 'matplotlib', 'distributed', 'scipy.stats') if m in sys.modules))")
     out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True)
     assert out.stdout.strip() == "[]"
+
+
+@pytest.mark.parametrize("sig", ["SIGINT", "SIGTERM", "SIGHUP"])
+def test_a_stop_signal_in_any_command_removes_its_temporary_file_and_exits_128_plus_n(tmp_path, sig):
+    """What `timeout` and batch schedulers send, during `fit -o` or `replay --save`: the
+    output is absent, so is the temporary file, and the exit says which signal."""
+    import os
+    import signal as signals
+
+    from tactile_cli.cli.common import handle_errors
+    from tactile_cli.files import AtomicFile
+
+    number = getattr(signals, sig)
+
+    @click.command()
+    @handle_errors
+    def writing():
+        with AtomicFile(tmp_path / "out.json", text=True) as f:
+            f.write("{")
+            os.kill(os.getpid(), number)  # arrives while the file is being written
+            f.write("}")
+
+    result = CliRunner().invoke(writing, [])
+    assert result.exit_code == 128 + number, result.output
+    assert result.output.strip() == f"interrupted ({sig})"
+    assert list(tmp_path.iterdir()) == []

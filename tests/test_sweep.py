@@ -158,6 +158,7 @@ def test_local_sweep_report_and_resume(tmp_path):
                                                    values={"protocol": "+1c,0", "window": 3})) if r.seed == 1)
     from tactile_cli.runner import simulate
 
+    cut.unlink()  # as the sweep clears a run before running it again
     with pytest.raises(KeyboardInterrupt):
         simulate(run.config, cut, progress=interrupt_after(3), force=True)
     assert status(cut)["complete"] == "false" and status(cut)["reason"] == "interrupted"

@@ -68,14 +68,20 @@ def to_click(exc: BaseException) -> click.ClickException:
 
 
 def handle_errors(func):
-    """Run a command; library errors and OS errors become one line and an exit status."""
+    """Run a command; library errors and OS errors become one line and an exit status, and
+    SIGINT, SIGTERM and SIGHUP stop it where it is (a file being written is removed: they
+    arrive as KeyboardInterrupt) with one line and 128 + the signal (commands that stop
+    between steps, like ``simulate``, handle the signals themselves first)."""
 
     @functools.wraps(func)
     def wrapper(*args, **kwargs):
-        try:
-            return func(*args, **kwargs)
-        except (TactileError, OSError) as exc:
-            raise to_click(exc) from None
+        with StopSignals(raise_interrupt=True) as signals:
+            try:
+                return func(*args, **kwargs)
+            except (TactileError, OSError) as exc:
+                raise to_click(exc) from None
+            except KeyboardInterrupt:
+                exit_interrupted(signals.exit_code, f"interrupted ({signals.name})")
 
     return wrapper
 
