@@ -240,3 +240,42 @@ def test_tactile_stamps_on_another_clock_are_warned_about(sample, tmp_path):
     assert "the tactile frames' header stamps run 4.000 s behind the joint states'" in result.stderr
     plain = fx.write(None, tmp_path / "plain", "bag", messages=fx.driver_messages(sample.measurements[:40], ros1=True))
     assert "header stamps run" not in invoke("fit", plain).stderr
+
+
+def test_a_chosen_topic_of_the_drivers_type_under_another_name_is_read(sample, tmp_path):
+    """A site's copy of the driver's message in a package of its own: the same fields."""
+    from rosbags.typesys import get_types_from_msg
+
+    from tactile_cli.recording.rosmsgs import ROS1_MSG
+
+    ts = fx.typestore(True)
+    ts.register({**get_types_from_msg(ROS1_MSG["schunk_sdh/msg/TactileMatrix"], "my_sdh/msg/TactileMatrix"),
+                 **get_types_from_msg(ROS1_MSG["schunk_sdh/msg/TactileSensor"].replace("schunk_sdh/", "my_sdh/"),
+                                      "my_sdh/msg/TactileSensor")})
+    TM, TS = ts.types["my_sdh/msg/TactileMatrix"], ts.types["my_sdh/msg/TactileSensor"]
+    msgs = []
+    for topic, t, typ, m in fx.driver_messages(sample.measurements[:20], ros1=True):
+        if typ == fx.TACTILE_TYPE:
+            typ, m = "my_sdh/msg/TactileSensor", TS(header=m.header, tactile_matrix=[
+                TM(matrix_id=x.matrix_id, cells_x=x.cells_x, cells_y=x.cells_y, tactile_array=x.tactile_array)
+                for x in m.tactile_matrix])
+        msgs.append((topic, t, typ, m))
+    path = tmp_path / "mine.bag"
+    from rosbags.rosbag1 import Writer as Writer1
+
+    with Writer1(path) as w:
+        conns = {}
+        for topic, t, typ, m in msgs:
+            if topic not in conns:
+                conns[topic] = w.add_connection(topic, typ, typestore=ts)
+            w.write(conns[topic], t, ts.serialize_ros1(m, typ))
+    unchosen = invoke("fit", path)
+    assert unchosen.exit_code == 1 and "no schunk_sdh/msg/TactileSensor topic" in unchosen.stderr
+    wrong = invoke("fit", path, "--tactile-topic", "/joint_states")  # the option given: not advised again
+    assert wrong.exit_code == 2 and wrong.stderr.strip().endswith("expected schunk_sdh/msg/TactileSensor")
+    chosen = invoke("fit", path, "--tactile-topic", fx.TACTILE_TOPIC, "--format", "json")
+    assert chosen.exit_code == 0, chosen.output
+    assert len(strict_json(chosen.stdout)["iterations"]) == 20
+    assert "has type my_sdh/msg/TactileSensor, read as schunk_sdh/msg/TactileSensor (the same fields)" in chosen.stderr
+    plain = fx.write(None, tmp_path / "plain", "bag", messages=fx.driver_messages(sample.measurements[:20], ros1=True))
+    assert strict_json(chosen.stdout)["fingers"] == strict_json(invoke("fit", plain, "--format", "json").stdout)["fingers"]

@@ -202,6 +202,8 @@ def test_pads_that_never_carry_load_name_the_ones_that_do(tmp_path, ellipse_json
     assert result.exit_code == 0
     assert "matrix 3 never carries load, matrix 1 does" in result.stderr and "(use --pads 1,5)" in result.stderr
     assert strict_json(result.stdout)["fingers"][0]["radius_m"] is None
+    report = invoke("report", path)  # report reads with the same options: the same advice
+    assert "matrix 3 never carries load, matrix 1 does" in report.stderr and "(use --pads 1,5)" in report.stderr
     fixed = strict_json(invoke("fit", path, "--format", "json", "--pads", "1,5").stdout)
     for a, b in zip(fixed["fingers"], ellipse_json["fingers"]):
         assert a["radius_m"] == pytest.approx(b["radius_m"], rel=1e-12)

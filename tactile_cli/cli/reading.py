@@ -149,8 +149,9 @@ def reading_errors(func):
     def wrapper(*args, **kwargs):
         try:
             return func(*args, **kwargs)
-        except SelectionError as exc:
-            raise UsageFailure(f"{exc} with {FLAGS.get(exc.field, exc.field)}") from None
+        except SelectionError as exc:  # (a setting already given: the message says what is wrong with it)
+            given = kwargs.get(exc.field) is not None
+            raise UsageFailure(str(exc) if given else f"{exc} with {FLAGS.get(exc.field, exc.field)}") from None
 
     return wrapper
 

@@ -38,7 +38,7 @@ from ..errors import RecordingError
 from ..records import Measurement
 from .containers import Source, open_source
 from .metadata import META_FORMAT, META_STATUS, Calibration, decode
-from .rosmsgs import is_driver_type
+from .rosmsgs import has_driver_shape, is_driver_type
 from .samples import Advice, JointMerger, Lag, Pairing, PadReader, frames_of, pair_exact, pair_nearest
 from .schema import (DRIVER_PADS, NS, READABLE_VERSIONS, TOPIC_CONTACTS, TOPIC_POSE, TOPIC_STEP, TOPIC_TIMING, TOPIC_TYPES,
                      TYPE_JOINT_STATE, TYPE_TACTILE, V1_PADS)
@@ -180,7 +180,7 @@ class RecordingStream:
         if given is not None:
             if given not in topics:
                 raise SelectionError(f"{self.path}: no topic {given}; found: {listing}", str(self.path), field)
-            if topics[given].msgtype != msgtype:
+            if topics[given].msgtype != msgtype and not self._same_fields(given, msgtype):
                 raise SelectionError(f"{self.path}: {given} has type {topics[given].msgtype}, expected {msgtype}",
                                      str(self.path), field)
             return given
@@ -191,6 +191,18 @@ class RecordingStream:
             names = ", ".join(f"{t.name} ({t.count if t.count is not None else '?'} messages)" for t in found)
             raise SelectionError(f"{self.path}: several {msgtype} topics: {names}; choose one", str(self.path), field)
         return found[0].name
+
+    def _same_fields(self, topic: str, msgtype: str) -> bool:
+        """Whether the chosen ``topic``'s type is ``msgtype`` under another name (noted)."""
+        try:
+            _, ts, typename = self.source.decoder(topic)
+        except RecordingError:
+            return False
+        same = has_driver_shape(ts, typename, msgtype, self.source.topics[topic].encoding == "ros1")
+        if same:
+            self.warnings.append(f"{topic} has type {self.source.topics[topic].msgtype}, read as {msgtype} "
+                                 "(the same fields)")
+        return same
 
     # ------------------------------------------------------------------ measurements
 

@@ -116,10 +116,19 @@ def is_driver_type(ts, typename: str, ros1: bool) -> bool:
         return False
 
 
+def has_driver_shape(ts, typename: str, driver_typename: str, ros1: bool) -> bool:
+    """Whether ``typename`` in ``ts`` has exactly the fields of the driver's ``driver_typename``
+    (the same message under another package's name)."""
+    try:
+        return structure(ts, typename) == driver_structure(driver_typename, ros1)
+    except (KeyError, ValueError):
+        return False
+
+
 def ros2_definition(typename: str) -> str:
     """The ROS 2 definition text this project writes for ``typename`` (MCAP ``ros2msg``)."""
     return MSGDEFS[typename]
 
 
 __all__ = ["ROS1_MSG", "ROS2_MSG", "TYPE_JOINT_STATE", "TYPE_MATRIX", "TYPE_TACTILE", "driver_structure",
-           "is_driver_type", "msg_name", "store_of_schema", "structure", "typestore", "types_of_schema"]
+           "has_driver_shape", "is_driver_type", "msg_name", "store_of_schema", "structure", "typestore", "types_of_schema"]

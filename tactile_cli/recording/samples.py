@@ -54,6 +54,10 @@ class Advice(str):
         obj.setting, obj.value = setting, value
         return obj
 
+    def prefixed(self, prefix: str) -> "Advice":
+        """The same advice after ``prefix`` (e.g. the file's name)."""
+        return Advice(prefix + self, self.setting, self.value)
+
 
 class JointSample(NamedTuple):
     stamp_ns: int

@@ -17,7 +17,7 @@ from typing import Callable, Iterable
 from ..errors import RecordingError
 from ..pad import pad_contact
 from ..params import CONTROLLER_SPECS
-from ..recording import Recording, Selection, decode, open_recording, read_recording
+from ..recording import Advice, Recording, Selection, decode, open_recording, read_recording
 from ..recording.schema import TOPIC_STEP
 
 #: run parameters that never tell runs apart in a report
@@ -199,7 +199,7 @@ def stream_summaries(paths: Iterable, on_warning: Callable[[str], None], plots_d
             continue
         read += 1
         for w in [*new, *notes]:
-            on_warning(f"{f}: {w}")
+            on_warning(w.prefixed(f"{f}: ") if isinstance(w, Advice) else f"{f}: {w}")
         if not has_steps:
             on_warning(f"{f}: no /manipulation/step (not made by simulate): force statistics from the "
                        "tactile frames, mode null")
