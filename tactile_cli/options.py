@@ -28,7 +28,7 @@ from typing import Any
 import numpy as np
 
 from .config import RunConfig, parse_protocol
-from .errors import ConfigError, ParameterError
+from .errors import ConfigError, ObjectError, ParameterError
 from .grasp import grasp_pose
 from .objects import make_object
 from .params import CONTROLLER_SPECS, ControllerParams, ParamSpec, apply_specs
@@ -189,6 +189,9 @@ def run_config(values: dict[str, Any]) -> RunConfig:
     if unknown:
         raise ParameterError(unknown[0], f"unknown parameter {unknown[0]!r}")
     v = dict(values)
+    if v.get("object") == "":
+        raise ObjectError("object", "the object name is empty: choose circle, ellipse, rounded-rectangle or a JSON "
+                                    "file of points")
     spec = make_object(v.pop("object", None) or "ellipse", v.pop("size", None), v.pop("mass_g", None),
                        v.pop("corner_radius_mm", None))
     protocol = v.pop("protocol", None)

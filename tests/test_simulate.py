@@ -152,6 +152,8 @@ def test_bad_options_give_one_line_and_exit_2(tmp_path):
         (["--protocol", "+50c"], "beyond"),
         (["--size", "2x2"], "size"),
         (["-o", str(tmp_path / "missing" / "x.mcap")], "does not exist"),
+        (["--object", ""], "--object: the object name is empty"),
+        (["--config", ""], "--config: the file name is empty"),
     ]:
         result = runner.invoke(cli, ["simulate", "--quiet", *args])
         assert result.exit_code == 2, (args, result.output)

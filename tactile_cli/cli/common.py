@@ -117,6 +117,8 @@ run_options = spec_options(SHARED_RUN_SPECS)
 
 def config_values(config_file: str | None, cli_values: dict) -> dict:
     """A config file's options (if any) with the command line's on top."""
+    if config_file is not None and not config_file:
+        raise UsageFailure("--config: the file name is empty")
     return merge(load_toml(config_file) if config_file else {}, cli_values)
 
 
