@@ -717,3 +717,28 @@ def test_info_describes_a_recording_whose_samples_cannot_be_read(tmp_path, name)
     described = strict_json(result.stdout)
     assert described["problem"] == fit.stderr.strip().removeprefix("Error: ")
     assert {t["topic"] for t in described["topics"]} == {"/joint_states", "/tactile_data"}
+
+
+def test_an_unknown_format_version_is_read_as_a_drivers_recording(tmp_path):
+    """A newer writer's layout is not assumed to be this one: stamps paired as a driver's."""
+    from mcap.writer import Writer as McapWriter
+
+    sample = pathlib.Path(__file__).resolve().parents[1] / "recordings" / "ellipse.mcap"
+    out = tmp_path / "v3.mcap"
+    with open(sample, "rb") as f, open(out, "wb") as g:
+        reader, writer = make_reader(f), McapWriter(g)
+        writer.start(profile="ros2", library="tests")
+        for m in reader.iter_metadata():
+            writer.add_metadata(m.name, {"format_version": "3"} if m.name == rec.META_FORMAT else dict(m.metadata))
+        schemas, channels = {}, {}
+        for schema_, channel, message in reader.iter_messages(topics=["/joint_states", "/tactile_data"]):
+            if schema_.id not in schemas:
+                schemas[schema_.id] = writer.register_schema(schema_.name, schema_.encoding, schema_.data)
+            if channel.id not in channels:
+                channels[channel.id] = writer.register_channel(channel.topic, channel.message_encoding,
+                                                               schemas[schema_.id])
+            writer.add_message(channels[channel.id], message.log_time, message.data, message.publish_time)
+        writer.finish()
+    r = rec.read_recording(out, topics="measurements")
+    assert len(r.measurements) == len(rec.read_recording(sample, topics="measurements").measurements)
+    assert "format version '3'; this reader knows versions 1, 2: read as a driver's recording" in r.warnings

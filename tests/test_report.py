@@ -6,6 +6,7 @@ import csv
 import io
 import math
 import pathlib
+import os
 import shutil
 import tracemalloc
 
@@ -161,6 +162,12 @@ def test_folder_argument_and_non_mcap_input(tmp_path, seeds):
     assert strict_json(result.stdout)[0]["runs"] == 2
     result = invoke("report", tmp_path, "--format", "json")  # bad.mcap in the folder now
     assert result.exit_code == 0 and "bad.mcap" in result.stderr
+    bad.unlink()
+    (tmp_path / "broken.mcap").symlink_to(tmp_path / "gone.mcap")  # a broken link and a FIFO: warned about
+    os.mkfifo(tmp_path / "pipe.bag")
+    result = invoke("report", tmp_path, "--format", "json")
+    assert result.exit_code == 0 and strict_json(result.stdout)[0]["runs"] == 2
+    assert "broken.mcap: no such file" in result.stderr and "pipe.bag: not a regular file" in result.stderr
 
 
 def test_nothing_readable_exit_1(tmp_path):

@@ -130,16 +130,20 @@ class RecordingStream:
         src = self.source
         self.path, self.metadata, self.complete = src.path, src.metadata, src.complete
         self.info = decode(self.metadata, self.path, selection.calibration)
-        self.own = META_FORMAT in self.metadata
+        version = self.info.format_version
+        # this tool's own layout (pairs by log time) only in a version this reader knows
+        self.own = META_FORMAT in self.metadata and version in READABLE_VERSIONS
         self.warnings: list[str] = []
         if not self.complete:
             self.warnings.append("recording is truncated (writer did not finish): read up to the last complete chunk")
         status = self.metadata.get(META_STATUS)
         if status is not None and status.get("complete") != "true":
             self.warnings.append(f"{META_STATUS} says {status.get('reason', 'the run did not complete')}")
-        version = self.info.format_version
-        if version is not None and version not in READABLE_VERSIONS:
-            self.warnings.append(f"format version {version}; this reader knows versions {', '.join(READABLE_VERSIONS)}")
+        self._format_note = None if version is None or version in READABLE_VERSIONS else (
+            f"format version {version!r}; this reader knows versions {', '.join(READABLE_VERSIONS)}: read as a "
+            "driver's recording")
+        if self._format_note:
+            self.warnings.append(self._format_note)
         self.joint_topic = self._choose(TYPE_JOINT_STATE, selection.joint_topic, "joint_topic")
         self.tactile_topic = self._choose(TYPE_TACTILE, selection.tactile_topic, "tactile_topic")
         default_pads = V1_PADS if version == "1" else DRIVER_PADS
@@ -260,7 +264,7 @@ class RecordingStream:
         if not stats.pairs:
             raise RecordingError(f"{self.path}: no joint state matches a tactile frame in time "
                                  f"({merger.samples} joint samples, {counter['frames']} frames)"
-                                 + "".join(f"; {w}" for w in stamps), str(self.path))
+                                 + "".join(f"; {w}" for w in [*stamps, self._format_note] if w), str(self.path))
         out = self.warnings
         out += stamps
         if merger.knuckle_off_rad > math.radians(2.0):

@@ -145,8 +145,9 @@ def recording_files(paths: Iterable) -> tuple[list[pathlib.Path], list[str]]:
     files, warnings, seen = [], [], set()
     for p in map(pathlib.Path, paths):
         if p.is_dir() and not _is_bag_folder(p):
+            # (whatever else is named *.mcap or *.bag, a broken link or a FIFO, is warned about when read)
             found = sorted(f for f in p.iterdir()
-                           if (f.is_file() and f.suffix in (".mcap", ".bag")) or (f.is_dir() and _is_bag_folder(f)))
+                           if (not f.is_dir() and f.suffix in (".mcap", ".bag")) or (f.is_dir() and _is_bag_folder(f)))
             if not found:
                 warnings.append(f"{p}: folder has no recordings (*.mcap, *.bag, rosbag2 folders)")
         else:
