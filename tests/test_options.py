@@ -87,3 +87,22 @@ def test_normalise_is_strict_and_typed():
         with pytest.raises(ValueError):
             normalise(key, bad)
     assert {"object", "seed", "force_n", "plant.dt_ms", "sensor.noise_counts"} <= set(SPECS)
+
+
+@pytest.mark.parametrize("text, cli, expected", [
+    ("[plant]\ndt_ms = inf\n", [], "{path}: [plant] dt_ms: plant dt must be a finite number > 0, got inf s"),
+    ("force_n = -1\n", [], "{path}: force_n: force_target_n (F_d) must be a finite number > 0"),
+    ('object = ""\n', [], "{path}: object: the object name is empty"),
+    ("force_n = -1\n", ["--force-n", "-2"], "--force-n: force_target_n (F_d) must be a finite number > 0, got -2.0"),
+])
+def test_a_value_out_of_range_names_where_it_came_from(tmp_path, text, cli, expected):
+    from click.testing import CliRunner
+
+    from tactile_cli.cli import cli as command
+
+    path = toml(tmp_path, text)
+    result = CliRunner().invoke(command, ["simulate", "--quiet", "--config", str(path), *cli,
+                                          "-o", str(tmp_path / "x.mcap")])
+    assert result.exit_code == 2
+    assert result.output.strip().startswith("Error: " + expected.format(path=path)), result.output
+    assert not (tmp_path / "x.mcap").exists()

@@ -122,6 +122,22 @@ def config_values(config_file: str | None, cli_values: dict) -> dict:
     return merge(load_toml(config_file) if config_file else {}, cli_values)
 
 
+def configured_run(config_file: str | None, cli_values: dict):
+    """The RunConfig of a config file and the command line; a bad value that came from the
+    file is a ConfigError naming the file (the command line's name their option)."""
+    from ..options import run_config
+
+    values = config_values(config_file, cli_values)
+    try:
+        return run_config(values)
+    except ParameterError as exc:
+        from_file = config_file and cli_values.get(exc.field) is None and exc.field in values
+        if from_file and not isinstance(exc, ObjectFileError):
+            key = flag_of(exc.field) if "." in exc.field else exc.field  # as written in the file
+            raise ConfigError(config_file, key, str(exc)) from None
+        raise
+
+
 def checked_output(path: str | None, force: bool, option: str, inputs=()) -> Path | None:
     """An output path checked up front (exit 2 naming ``option``); None when not given."""
     if path is None:

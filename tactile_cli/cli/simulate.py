@@ -6,9 +6,8 @@ import math
 
 import click
 
-from ..options import run_config
 from ..views.summary import format_summary, reached, slip_warnings
-from .common import (DataError, Progress, StopSignals, checked_output, config_values, exit_interrupted,
+from .common import (DataError, Progress, StopSignals, checked_output, configured_run, exit_interrupted,
                      handle_errors, run_options, stdout_write, warn)
 
 
@@ -52,7 +51,7 @@ def simulate(config_file, output, force, quiet, **values):
     """
     from ..runner import simulate as run_simulation  # the simulator only for simulate (fit must not load it)
 
-    config = run_config(config_values(config_file, values))
+    config = configured_run(config_file, values)
     out = checked_output(output if output is not None else f"{config.spec.name}.mcap", force, "--output")
     progress = None if quiet else _RunProgress(len(config.protocol))
     with StopSignals() as signals:

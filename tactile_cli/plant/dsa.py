@@ -71,7 +71,7 @@ class DSAModel:
                           ("hysteresis_width_kpa", "hysteresis_width_pa")):
             v = getattr(self, name)
             if not (math.isfinite(v) and v > 0):
-                raise bad(key, f"{key} must be > 0, got {v!r}")
+                raise bad(key, f"{key} must be a finite number > 0, got {v!r}")
         for key, name in (("frame_integration_ms", "frame_integration_s"), ("dead_zone_kpa", "dead_zone_pa"),
                           ("gain_mismatch", "gain_mismatch"), ("offset_max_counts", "offset_max_counts"),
                           ("noise_counts", "noise_counts"), ("response_slow_s", "response_slow_s"),

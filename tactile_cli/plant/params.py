@@ -33,7 +33,7 @@ class PlantParams:
 
     def __post_init__(self) -> None:
         if not (self.dt_s > 0 and math.isfinite(self.dt_s)):
-            raise ParameterError("plant.dt_ms", f"plant dt must be > 0, got {self.dt_s!r} s")
+            raise ParameterError("plant.dt_ms", f"plant dt must be a finite number > 0, got {self.dt_s!r} s")
         if not (math.isfinite(self.motion_time_s) and self.motion_time_s >= self.dt_s):
             raise ParameterError("plant.motion_time_ms", "plant motion time must be at least one physics step")
         steps = self.motion_time_s / self.dt_s
@@ -50,7 +50,7 @@ class PlantParams:
         if not all(math.isfinite(d) and d >= 0 for d in self.joint_damping_nms_per_rad):
             raise ParameterError("plant.joint_damping_nms_per_rad", "joint damping must be two numbers >= 0")
         if not (math.isfinite(self.friction) and self.friction > 0):
-            raise ParameterError("plant.friction", f"plant friction must be > 0, got {self.friction!r}")
+            raise ParameterError("plant.friction", f"plant friction must be a finite number > 0, got {self.friction!r}")
         if not (math.isfinite(self.link_width_m) and self.link_width_m > 0):
             raise ParameterError("plant.link_width_mm", "link width must be > 0")
         if not self.solver_iterations >= 1:

@@ -63,7 +63,7 @@ class SDH2Params:
             return ParameterError(f"plant.{key}", text)
 
         if not (math.isfinite(self.dt_s) and self.dt_s > 0):
-            raise bad("dt_ms", f"plant dt must be > 0, got {self.dt_s!r} s")
+            raise bad("dt_ms", f"plant dt must be a finite number > 0, got {self.dt_s!r} s")
         for key, name in (("period_ms", "period_s"), ("restart_delay_ms", "restart_delay_s")):
             steps = getattr(self, name) / self.dt_s
             if not (math.isfinite(steps) and abs(steps - round(steps)) < 1e-9):
@@ -80,7 +80,7 @@ class SDH2Params:
                           ("pad_hysteresis_width", "pad_hysteresis_width")):
             v = getattr(self, name)
             if not (math.isfinite(v) and v > 0):
-                raise bad(key, f"{key} must be > 0, got {v!r}")
+                raise bad(key, f"{key} must be a finite number > 0, got {v!r}")
         if self.velocity_profile not in PROFILES:
             raise bad("velocity_profile", f"velocity_profile must be one of {', '.join(PROFILES)}")
         for key, name in (("deadband_deg", "deadband_rad"), ("command_resolution_deg", "command_resolution_rad"),

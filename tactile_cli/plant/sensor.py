@@ -37,7 +37,7 @@ class SensorModel:
 
     def __post_init__(self) -> None:
         if not (math.isfinite(self.spread_m) and self.spread_m > 0):
-            raise ParameterError("sensor.spread_mm", f"sensor spread must be > 0, got {self.spread_m!r} m")
+            raise ParameterError("sensor.spread_mm", f"sensor spread must be a finite number > 0, got {self.spread_m!r} m")
         if not (math.isfinite(self.noise_counts) and self.noise_counts >= 0):
             raise ParameterError("sensor.noise_counts", f"sensor noise must be >= 0, got {self.noise_counts!r}")
         if not 0 <= self.floor_counts <= MAX_COUNT:
