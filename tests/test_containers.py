@@ -279,3 +279,43 @@ def test_a_chosen_topic_of_the_drivers_type_under_another_name_is_read(sample, t
     assert "has type my_sdh/msg/TactileSensor, read as schunk_sdh/msg/TactileSensor (the same fields)" in chosen.stderr
     plain = fx.write(None, tmp_path / "plain", "bag", messages=fx.driver_messages(sample.measurements[:20], ros1=True))
     assert strict_json(chosen.stdout)["fingers"] == strict_json(invoke("fit", plain, "--format", "json").stdout)["fingers"]
+
+
+_IDL_TACTILE = "\n".join([
+    "=" * 80, "IDL: schunk_sdh/msg/TactileSensor",
+    "module schunk_sdh { module msg { struct TactileSensor {",
+    "  std_msgs::msg::Header header; sequence<schunk_sdh::msg::TactileMatrix> tactile_matrix; }; }; };",
+    "=" * 80, "IDL: schunk_sdh/msg/TactileMatrix",
+    "module schunk_sdh { module msg { struct TactileMatrix {",
+    "  uint32 matrix_id; int16 cells_x; int16 cells_y; sequence<int16> tactile_array; }; }; };",
+    "=" * 80, "IDL: std_msgs/msg/Header",
+    "module std_msgs { module msg { struct Header { builtin_interfaces::msg::Time stamp; string frame_id; }; }; };",
+    "=" * 80, "IDL: builtin_interfaces/msg/Time",
+    "module builtin_interfaces { module msg { struct Time { int32 sec; uint32 nanosec; }; }; };", ""])
+
+
+def test_a_standalone_mcap_with_idl_schemas_is_read(sample, tmp_path):
+    """rosbag2 gives the schemas of IDL-defined types as ``ros2idl``: IDL modules, not .msg text."""
+    from mcap.writer import Writer as McapWriter
+
+    ts = fx.typestore(False)
+    msgs = fx.driver_messages(sample.measurements[:20], ros1=False)
+    path = tmp_path / "idl.mcap"
+    with open(path, "wb") as f:
+        w = McapWriter(f)
+        w.start(profile="ros2", library="tests")
+        channels = {}
+        for topic, t, typ, m in msgs:
+            if topic not in channels:
+                if typ == fx.TACTILE_TYPE:
+                    sid = w.register_schema(name=typ, encoding="ros2idl", data=_IDL_TACTILE.encode())
+                else:
+                    text, _ = ts.generate_msgdef(typ, ros_version=2)
+                    sid = w.register_schema(name=typ, encoding="ros2msg", data=text.encode())
+                channels[topic] = w.register_channel(topic, "cdr", sid)
+            w.add_message(channels[topic], log_time=t, publish_time=t, data=bytes(ts.serialize_cdr(m, typ)))
+        w.finish()
+    idl = invoke("fit", path, "--format", "json")
+    assert idl.exit_code == 0, idl.output
+    plain = fx.write(None, tmp_path / "plain", "mcap-cdr", messages=msgs)
+    assert strict_json(idl.stdout)["fingers"] == strict_json(invoke("fit", plain, "--format", "json").stdout)["fingers"]

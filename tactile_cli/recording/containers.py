@@ -55,7 +55,7 @@ class Topic:
     msgtype: str
     encoding: str  # "cdr", "ros1", or what an MCAP channel says
     count: int | None = None  # None when the container does not say (a truncated MCAP)
-    schema: tuple[str, str] | None = field(default=None, repr=False)  # MCAP: (schema name, text)
+    schema: tuple[str, str, str] | None = field(default=None, repr=False)  # MCAP: (schema name, text, encoding)
 
 
 class Source:
@@ -145,7 +145,8 @@ class McapSource(Source):
         topic = self.topics.get(channel.topic)
         if topic is None:
             self.topics[channel.topic] = Topic(channel.topic, msgtype, channel.message_encoding, count,
-                                               (schema.name, _text(schema)) if schema is not None else None)
+                                               (schema.name, _text(schema), schema.encoding)
+                                               if schema is not None else None)
         elif count is not None:
             topic.count = (topic.count or 0) + count
 
@@ -204,9 +205,9 @@ class McapSource(Source):
             raise _error(self.path, f"{topic} has no schema")
         if t.encoding not in ("cdr", "ros1"):
             raise _error(self.path, f"{topic} is encoded as {t.encoding!r}, not cdr or ros1")
-        name, text = t.schema
+        name, text, schema_encoding = t.schema
         try:
-            typename, ts = store_of_schema(name, text, t.encoding == "ros1")
+            typename, ts = store_of_schema(name, text, t.encoding == "ros1", schema_encoding)
         except ValueError as exc:
             raise _error(self.path, f"cannot parse the {name} schema: {exc}") from None
         fn = ts.deserialize_ros1 if t.encoding == "ros1" else ts.deserialize_cdr

@@ -18,7 +18,7 @@ from __future__ import annotations
 import functools
 from typing import Any
 
-from rosbags.typesys import Stores, get_types_from_msg, get_typestore
+from rosbags.typesys import Stores, get_types_from_idl, get_types_from_msg, get_typestore
 
 from .schema import MSGDEFS, TYPE_JOINT_STATE, TYPE_TACTILE
 
@@ -56,22 +56,35 @@ def msg_name(name: str) -> str:
     return f"{pkg}/msg/{base}"
 
 
+#: the line before each definition of a ``ros2idl`` schema after the first (rosbag2's MCAP storage)
+_IDL_SEPARATOR = "=" * 80 + "\n"
+
+
 @functools.lru_cache(maxsize=256)
-def types_of_schema(name: str, text: str) -> tuple[str, dict]:
+def types_of_schema(name: str, text: str, encoding: str = "ros2msg") -> tuple[str, dict]:
     """The types of one embedded definition (``ros2msg`` / ``ros1msg`` text with its
-    dependencies): ``(pkg/msg/Name, {type: fielddefs})``. Raises ValueError for a text
-    rosbags cannot parse."""
+    dependencies, or ``ros2idl`` / ``omgidl``: IDL modules, several joined by ``IDL:``
+    headers): ``(pkg/msg/Name, {type: fielddefs})``. Raises ValueError for a text rosbags
+    cannot parse."""
     typename = msg_name(name)
     try:
+        if encoding in ("ros2idl", "omgidl"):
+            types: dict = {}
+            parts = text.split(_IDL_SEPARATOR)[1:] if text.startswith(_IDL_SEPARATOR + "IDL: ") else [text]
+            for part in parts:
+                types.update(get_types_from_idl(part.split("\n", 1)[1] if part.startswith("IDL: ") else part))
+            if typename not in types:
+                raise ValueError(f"it does not define {typename}")
+            return typename, types
         return typename, dict(get_types_from_msg(text, typename))
     except Exception as exc:  # rosbags raises its own parse errors, and others on garbage
         raise ValueError(" ".join(str(exc).split())[:160] or type(exc).__name__) from None
 
 
 @functools.lru_cache(maxsize=256)
-def store_of_schema(name: str, text: str, ros1: bool):
+def store_of_schema(name: str, text: str, ros1: bool, encoding: str = "ros2msg"):
     """A typestore in which the type of an embedded definition can be (de)serialised."""
-    typename, types = types_of_schema(name, text)
+    typename, types = types_of_schema(name, text, encoding)
     for store in (Stores.ROS1_NOETIC if ros1 else Stores.ROS2_HUMBLE, Stores.EMPTY):
         ts = get_typestore(store)
         try:
@@ -131,4 +144,5 @@ def ros2_definition(typename: str) -> str:
 
 
 __all__ = ["ROS1_MSG", "ROS2_MSG", "TYPE_JOINT_STATE", "TYPE_MATRIX", "TYPE_TACTILE", "driver_structure",
-           "has_driver_shape", "is_driver_type", "msg_name", "store_of_schema", "structure", "typestore", "types_of_schema"]
+           "has_driver_shape", "is_driver_type", "msg_name", "store_of_schema", "structure", "typestore",
+           "types_of_schema"]
