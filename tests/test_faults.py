@@ -111,7 +111,7 @@ def test_an_interrupted_run_does_not_replace_the_recording_it_was_forced_over(tm
     out = tmp_path / "long.mcap"
     out.write_bytes(b"a complete recording")
     cmd = [sys.executable, "-m", "tactile_cli", "simulate", "--object", "circle", "--dgamma-deg", "0.01", "--patience",
-           "100000", "--protocol", "+5c", "--max-iterations", "2000", "--force", "-o", str(out)]
+           "100000", "--protocol", "+5c,-5c,+5,0", "--max-iterations", "2000", "--force", "-o", str(out)]
     proc = subprocess.Popen(cmd, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
     deadline = time.time() + 60
     while time.time() < deadline and not list(tmp_path.glob(".long.mcap.*.part")):
