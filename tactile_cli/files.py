@@ -36,8 +36,9 @@ def _umask_mode() -> int:
 
 def check_output(path: str | os.PathLike, force: bool = False, inputs=()) -> Path:
     """Check that ``path`` may be written: its folder exists and is writable, it is not a
-    folder or a special file, not one of ``inputs`` nor an existing file inside an input
-    folder (a rosbag2 recording's files), and exists only with ``force``.
+    folder or a special file, not one of ``inputs`` nor inside a recording folder among them
+    (a rosbag2 folder, or the folder of a rosbag2 storage file given), and exists only with
+    ``force``.
 
     Returns the path (symbolic links resolved to what they point at). Raises OutputError.
     """
@@ -60,6 +61,9 @@ def check_output(path: str | os.PathLike, force: bool = False, inputs=()) -> Pat
         raise OutputError(text, f"folder {parent} does not exist")
     if not os.access(parent, os.W_OK | os.X_OK):
         raise OutputError(text, f"folder {parent} is not writable")
+    for folder in filter(None, map(_recording_folder, inputs)):
+        if _inside(out, folder):  # a rosbag2 folder's metadata or storage, or a file among them
+            raise OutputError(text, f"{out} is in {folder}, a recording this command reads: write elsewhere")
     try:
         st = out.stat()
     except FileNotFoundError:
@@ -74,8 +78,6 @@ def check_output(path: str | os.PathLike, force: bool = False, inputs=()) -> Pat
             try:
                 if os.path.samefile(out, inp):
                     raise OutputError(text, f"{out} is an input of this command: not overwritten")
-                if os.path.isdir(inp) and _inside(out, inp):  # a rosbag2 folder's metadata or storage
-                    raise OutputError(text, f"{out} is in {inp}, an input of this command: not overwritten")
             except OSError:
                 continue
         if not force:
@@ -83,8 +85,22 @@ def check_output(path: str | os.PathLike, force: bool = False, inputs=()) -> Pat
     return out
 
 
+def _recording_folder(inp) -> Path | None:
+    """The folder a recording given as ``inp`` is (a rosbag2 folder), or is a file of (a
+    rosbag2 storage file beside its ``metadata.yaml``); None for a file of its own."""
+    path = Path(os.fspath(inp))
+    try:
+        if path.is_dir():
+            return path
+        if (path.parent / "metadata.yaml").is_file():
+            return path.parent
+    except OSError:
+        pass
+    return None
+
+
 def _inside(path: Path, folder) -> bool:
-    """Whether the existing file ``path`` is somewhere under ``folder`` (links resolved)."""
+    """Whether ``path`` is somewhere under ``folder`` (links resolved)."""
     here, top = Path(os.path.realpath(path)), Path(os.path.realpath(folder))
     return top in here.parents
 

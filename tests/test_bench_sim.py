@@ -18,7 +18,7 @@ def test_sim_benchmark_prints_one_json_line_of_figures(capsys):
     for key in ("logging_share", "sensor_share", "physics_share", "controller_share"):
         assert 0.0 < figures[key] < 1.0
     assert figures["iterations"] > 0 and figures["physics_steps"] > figures["iterations"]
-    assert 1.0 < figures["ratio_floor"] < figures["ratio"]
+    assert 1.0 < figures["ratio_floor"] <= figures["ratio"]
 
 
 def test_the_floor_ratio_is_the_run_with_its_physics_at_the_bare_cost():

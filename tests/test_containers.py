@@ -183,7 +183,7 @@ def test_other_publishers_and_effort_messages_on_the_joint_topic_are_skipped(sam
     t0, t1 = msgs[0][1], msgs[-1][1]
     extra = []
     for k, t in enumerate(range(t0, t1, 10_000_000)):  # 100 Hz
-        stamp = t - int(rng.integers(0, 3_000_000))  # stamped up to 3 ms before its delivery
+        stamp = t - 300_000_000 - int(rng.integers(0, 3_000_000))  # on a clock of its own, 0.3 s behind
         extra.append(("/joint_states", t, fx.JOINTS_TYPE,
                       JS(header=fx._header(ts, stamp, True, k), name=["arm_joint_1", "arm_joint_2"],
                          position=np.array([0.1, 0.2]), velocity=np.array([]), effort=np.array([]))))
@@ -196,6 +196,7 @@ def test_other_publishers_and_effort_messages_on_the_joint_topic_are_skipped(sam
     assert a.exit_code == 0 and b.exit_code == 0, b.output
     assert strict_json(a.stdout)["fingers"] == strict_json(b.stdout)["fingers"]
     assert "40 /joint_states messages of the hand's joints hold no positions and were skipped" in b.stderr
+    assert "header stamps run" not in b.stderr  # the arm's clock is not the hand's
     info = strict_json(invoke("info", mixed, "--format", "json").stdout)
     assert info["joint_states"]["other_publishers"] == len(extra) - 40
 
@@ -227,9 +228,32 @@ def test_header_stamps_left_at_zero_are_replaced_by_the_log_times(sample, tmp_pa
     assert len(strict_json(b.stdout)["iterations"]) == 40
     assert strict_json(a.stdout)["fingers"] == strict_json(b.stdout)["fingers"]
     if "joints" in kinds:
-        assert "80 of 80 /joint_states messages have no header stamp (0): their log time was used" in b.stderr
+        assert ("80 of 80 /joint_states messages of the hand have no header stamp (0): the topic is read by its "
+                "log times") in b.stderr
     if "tactile" in kinds:
-        assert "79 of 79 tactile frames have no header stamp (0)" in b.stderr
+        assert "79 of 79 tactile frames have no header stamp (0): the topic is read by its log times" in b.stderr
+
+
+def test_messages_stamped_0_before_a_simulated_clock_runs_are_dropped(sample, tmp_path):
+    """ROS 2 with use_sim_time: what is published before /clock is stamped 0 but logged on the
+    wall clock, far from the simulated stamps that follow."""
+    import dataclasses
+
+    ts = fx.typestore(False)
+    wall = 1_700_000_000 * 10**9
+    msgs = []
+    for topic, t, typ, m in fx.driver_messages(sample.measurements[:40], ros1=False):
+        early = t < sample.measurements[3].stamp_ns  # the first three samples, before the clock
+        if early:
+            m = dataclasses.replace(m, header=fx._header(ts, 0, False))
+        msgs.append((topic, t + wall, typ, m))
+    path = fx.write(None, tmp_path / "simtime", "rosbag2-mcap", messages=msgs)
+    result = invoke("fit", path, "--format", "json")
+    assert result.exit_code == 0, result.output
+    assert len(strict_json(result.stdout)["iterations"]) == 37
+    assert "6 of 80 /joint_states messages of the hand are stamped 0 among stamped ones and were dropped" in result.stderr
+    assert "tactile frames are stamped 0 among stamped ones and were dropped" in result.stderr
+    assert "header stamps run" not in result.stderr  # the clocks agree once they are set
 
 
 def test_tactile_stamps_on_another_clock_are_warned_about(sample, tmp_path):
@@ -283,6 +307,8 @@ def test_a_chosen_topic_of_the_drivers_type_under_another_name_is_read(sample, t
 
 _IDL_TACTILE = "\n".join([
     "=" * 80, "IDL: schunk_sdh/msg/TactileSensor",
+    "// generated from rosidl_adapter/resource/msg.idl.em", '#include "schunk_sdh/msg/TactileMatrix.idl"',
+    '#include "std_msgs/msg/Header.idl"', "",
     "module schunk_sdh { module msg { struct TactileSensor {",
     "  std_msgs::msg::Header header; sequence<schunk_sdh::msg::TactileMatrix> tactile_matrix; }; }; };",
     "=" * 80, "IDL: schunk_sdh/msg/TactileMatrix",

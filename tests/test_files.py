@@ -79,12 +79,14 @@ def test_the_files_of_an_input_folder_are_not_overwritten(tmp_path):
     (tmp_path / "elsewhere.json").write_bytes(b"old")
     link = tmp_path / "link.db3"
     link.symlink_to(bag / "bag_0.db3")
-    for path in (bag / "metadata.yaml", bag / "bag_0.db3", bag / "sub" / "x.mcap", link):
-        with pytest.raises(OutputError, match="an input of this command"):
+    for path in (bag / "metadata.yaml", bag / "bag_0.db3", bag / "sub" / "x.mcap", link, bag / "fit.json"):
+        with pytest.raises(OutputError, match="a recording this command reads: write elsewhere"):
             check_output(path, force=True, inputs=(bag,))
+        with pytest.raises(OutputError, match="a recording this command reads"):  # its storage file given
+            check_output(path, force=True, inputs=(bag / "bag_0.db3",))
     assert all((bag / n).read_bytes() == b"data" for n in ("metadata.yaml", "bag_0.db3", "sub/x.mcap"))
-    assert check_output(bag / "fit.json", inputs=(bag,)) == bag / "fit.json"  # a new file beside them may be written
     assert check_output(tmp_path / "elsewhere.json", force=True, inputs=(bag,)).name == "elsewhere.json"
+    assert check_output(tmp_path / "fit.json", inputs=(tmp_path / "elsewhere.json",)).name == "fit.json"
 
 
 def test_the_folder_check_creates_one_level_and_refuses_files(tmp_path):

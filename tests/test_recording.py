@@ -703,6 +703,10 @@ def test_frames_without_a_pad_or_with_a_pad_twice_are_dropped_and_counted(tmp_pa
     doubled = [tactile(t, [(3, 6, 13, COUNTS), (3, 6, 13, COUNTS), (5, 6, 13, COUNTS)]) for t in stamps]
     with pytest.raises(rec.RecordingError, match="every /tactile_data frame holds matrix 3 or 5 twice"):
         rec.read_recording(write_raw(tmp_path / "y.mcap", joints=joints, frames=doubled))
+    mixed = [doubled[k] if k % 2 else tactile(t, []) for k, t in enumerate(stamps)]  # each dropped, two ways
+    with pytest.raises(rec.RecordingError, match=r"every /tactile_data frame was dropped \(5 lack matrix 3 or 5, "
+                                                 r"5 hold one twice, 0 hold counts"):
+        rec.read_recording(write_raw(tmp_path / "z.mcap", joints=joints, frames=mixed))
 
 
 @pytest.mark.parametrize("name", ["backwards", "nan_joint", "matrix_size"])

@@ -131,7 +131,8 @@ def configured_run(config_file: str | None, cli_values: dict):
     try:
         return run_config(values)
     except ParameterError as exc:
-        from_file = config_file and cli_values.get(exc.field) is None and exc.field in values
+        # a table's key comes from the file (a derived one, like [plant] motion_time_ms, too)
+        from_file = config_file and ("." in exc.field or (cli_values.get(exc.field) is None and exc.field in values))
         if from_file and not isinstance(exc, ObjectFileError):
             key = flag_of(exc.field) if "." in exc.field else exc.field  # as written in the file
             raise ConfigError(config_file, key, str(exc)) from None
@@ -199,7 +200,8 @@ class StopSignals:
 
     The first one sets :meth:`is_set` (and, with ``raise_interrupt``, raises
     KeyboardInterrupt where the main thread is) and restores the previous handlers (a
-    second one acts at once); :attr:`signum` is the signal received, :attr:`exit_code` 128 + it. Outside the
+    second one acts at once: inside a command, whose :func:`handle_errors` holds a context
+    with ``raise_interrupt``, as a KeyboardInterrupt where it lands); :attr:`signum` is the signal received, :attr:`exit_code` 128 + it. Outside the
     main thread it does nothing (the default handlers stay).
     """
 
@@ -252,7 +254,10 @@ class StopSignals:
 
 
 def exit_interrupted(code: int, text: str) -> None:
-    click.echo(text, err=True)
+    try:
+        click.echo(text, err=True)
+    except OSError:  # no terminal left to say it on (SIGHUP)
+        pass
     sys.exit(code)
 
 

@@ -59,7 +59,10 @@ def simulate(config_file, output, force, quiet, **values):
             summary = run_simulation(config, out, progress, signals.is_set, force=force)
         except KeyboardInterrupt as exc:
             progress and progress.close()
-            kept = getattr(exc, "recording", out)
+            kept = getattr(exc, "recording", None)
+            if kept is None:  # interrupted again while the file was being finished
+                exit_interrupted(signals.exit_code, f"interrupted ({signals.name}) while finishing the recording: "
+                                                    f"what was written is in a temporary file beside {out}")
             also = "" if kept == out else f"; {out} is left as it was"
             exit_interrupted(signals.exit_code, f"interrupted ({signals.name}): the recording so far is in {kept} "
                                                 f"(marked incomplete){also}")

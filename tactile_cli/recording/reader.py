@@ -39,7 +39,7 @@ from ..records import Measurement
 from .containers import Source, open_source
 from .metadata import META_FORMAT, META_STATUS, Calibration, decode
 from .rosmsgs import has_driver_shape, is_driver_type
-from .samples import Advice, JointMerger, Lag, Pairing, PadReader, frames_of, pair_exact, pair_nearest
+from .samples import Advice, JointMerger, Lag, Pairing, PadReader, ZeroStamps, frames_of, pair_exact, pair_nearest
 from .schema import (DRIVER_PADS, NS, READABLE_VERSIONS, TOPIC_CONTACTS, TOPIC_POSE, TOPIC_STEP, TOPIC_TIMING, TOPIC_TYPES,
                      TYPE_JOINT_STATE, TYPE_TACTILE, V1_PADS)
 from .topics import Recording, record_streams
@@ -227,8 +227,8 @@ class RecordingStream:
         pads = self._pad_reader()
         counter: Counter = Counter()
         encoding = self.source.topics[self.tactile_topic].encoding
-        frame_lag = Lag()
-        frames = frames_of(self._demux.stream(self.tactile_topic), encoding, self.own, counter, frame_lag)
+        frame_lag, frame_zero = Lag(), ZeroStamps()
+        frames = frames_of(self._demux.stream(self.tactile_topic), encoding, self.own, counter, frame_lag, frame_zero)
         stats = Pairing("as recorded" if self.own else "nearest")
         pairing = pair_exact if self.own else pair_nearest
         samples = merger.samples_of(self._demux.stream(self.joint_topic))
@@ -243,17 +243,17 @@ class RecordingStream:
                       "joint_foreign": merger.foreign,
                       "joint_span_ns": merger.span_ns, "frames": counter["frames"], "pairs": stats.pairs,
                       "rule": stats.rule}
-        self._measurement_warnings(merger, pads, counter, stats, frame_lag)
+        self._measurement_warnings(merger, pads, counter, stats, frame_lag, frame_zero)
 
     def _measurement_warnings(self, merger: JointMerger, pads: PadReader, counter: Counter, stats: Pairing,
-                              frame_lag: Lag) -> None:
+                              frame_lag: Lag, frame_zero: ZeroStamps) -> None:
         if not merger.messages:
             raise RecordingError(f"{self.path}: no {self.joint_topic} messages{self._hint()}", str(self.path))
         if not counter["frames"]:
             raise RecordingError(f"{self.path}: no {self.tactile_topic} messages{self._hint()}", str(self.path))
-        stamps = [f"{n} of {of} {what} have no header stamp (0): their log time was used"
-                  for n, of, what in ((merger.unstamped, merger.messages, f"{self.joint_topic} messages"),
-                                      (counter["unstamped"], counter["frames"], "tactile frames")) if n]
+        hand = merger.messages - merger.foreign
+        stamps = [n for n in (merger.zero.note(f"{self.joint_topic} messages of the hand", hand),
+                              frame_zero.note("tactile frames", counter["frames"])) if n]
         joint_lag, tactile_lag = merger.lag.median_ns, frame_lag.median_ns
         if not self.own and joint_lag is not None and tactile_lag is not None \
                 and abs(tactile_lag - joint_lag) > LAG_WARNING_NS:
@@ -274,7 +274,7 @@ class RecordingStream:
         if stats.joints > stats.pairs:
             out.append(f"{stats.joints - stats.pairs} of {stats.joints} joint states have no tactile frame ({rule}) "
                        "and were dropped")
-        unused = counter["frames"] - counter["late"] - counter["repeated"] - stats.pairs
+        unused = counter["frames"] - frame_zero.dropped - counter["late"] - counter["repeated"] - stats.pairs
         if unused > 0 and (self.own or counter["frames"] <= stats.joints):
             out.append(f"{unused} of {counter['frames']} tactile frames have no joint state ({rule}) and were dropped")
         if counter["late"] or counter["broken"]:
@@ -285,13 +285,13 @@ class RecordingStream:
         if merger.conflicts:
             out.append(f"{merger.conflicts} joint values given twice at one stamp with different values: "
                        "the first was used")
+        if pads.out_of_range == pads.frames:
+            raise RecordingError(f"{self.path}: every tactile frame holds counts outside 0 ... {pads.max_count}",
+                                 str(self.path))
         out += pads.problems()
         if pads.out_of_range:
             out.append(f"{pads.out_of_range} tactile frames hold counts outside 0 ... {pads.max_count} (not a "
                        "12-bit DSA reading) and were dropped")
-        if pads.out_of_range == pads.frames:
-            raise RecordingError(f"{self.path}: every tactile frame holds counts outside 0 ... {pads.max_count}",
-                                 str(self.path))
         unloaded = [m for m in self.pads if not pads.loaded.get(m)]
         others = sorted(m for m, n in pads.loaded.items() if n and m not in self.pads)
         if unloaded and others:

@@ -72,7 +72,11 @@ def types_of_schema(name: str, text: str, encoding: str = "ros2msg") -> tuple[st
             types: dict = {}
             parts = text.split(_IDL_SEPARATOR)[1:] if text.startswith(_IDL_SEPARATOR + "IDL: ") else [text]
             for part in parts:
-                types.update(get_types_from_idl(part.split("\n", 1)[1] if part.startswith("IDL: ") else part))
+                idl = part.split("\n", 1)[1] if part.startswith("IDL: ") else part
+                # the preprocessor's lines (#include "std_msgs/msg/Header.idl", #pragma): every
+                # definition the schema needs is in it, and rosbags' IDL grammar has none
+                idl = "\n".join(line for line in idl.splitlines() if not line.lstrip().startswith("#"))
+                types.update(get_types_from_idl(idl))
             if typename not in types:
                 raise ValueError(f"it does not define {typename}")
             return typename, types

@@ -36,6 +36,8 @@ from .schema import DISTAL_CELLS, MIMIC_JOINT, THUMB_JOINTS
 _HAND_JOINTS = frozenset((*JOINT_NAMES, *THUMB_JOINTS, KNUCKLE_JOINT, MIMIC_JOINT))
 #: tactile frames held to put slightly out-of-order frames back in order
 REORDER_FRAMES = 32
+#: messages of a topic that decide whether it is stamped at all (:class:`ZeroStamps`)
+ZERO_PROBE = 50
 #: messages of each topic whose delay (log time - header stamp) is compared (:class:`Lag`)
 LAG_MESSAGES = 200
 #: frame periods over which the median period (the nearest rule's tolerance) is taken
@@ -82,7 +84,7 @@ class JointMerger:
     knuckle_off_rad: float = 0.0
     names_seen: set = field(default_factory=set)
     conflicts: int = 0
-    unstamped: int = 0  # messages whose header stamp is 0 (their log time was used)
+    zero: "ZeroStamps" = field(default_factory=lambda: ZeroStamps())  # header stamps left at 0
     lag: "Lag" = field(default_factory=lambda: Lag())  # log time - header stamp, the first messages
     foreign: int = 0  # messages without any of the hand's joints (skipped)
     without_positions: int = 0  # hand messages with names but no positions (skipped)
@@ -93,19 +95,12 @@ class JointMerger:
     def span_ns(self) -> int:
         return 0 if self.first_ns is None else self.last_ns - self.first_ns
 
-    def samples_of(self, raw: Iterable[tuple[int, bytes]]) -> Iterator[JointSample]:
-        latest: dict[str, float] = {}
-        fresh: set[str] = set()
-        group_stamp, group = None, {}
+    def _hand_messages(self, raw: Iterable[tuple[int, bytes]]) -> Iterator[tuple[int, int, tuple]]:
+        """``(log time, header stamp, (names, positions))`` of the hand's messages with positions."""
         for log_time, data in raw:
             msg = self._decode(data)
-            stamp = msg.header.stamp.sec * 1_000_000_000 + msg.header.stamp.nanosec
             names, pos = list(msg.name), msg.position
             self.messages += 1
-            if stamp == 0 and log_time:  # an unset header (ROS time 0): the message's log time stands in
-                stamp = log_time
-                self.unstamped += 1
-            self.lag.add(log_time, stamp)
             if _HAND_JOINTS.isdisjoint(names):  # another publisher on the topic (an arm, a base)
                 self.names_seen.update(names)
                 self.foreign += 1
@@ -115,6 +110,14 @@ class JointMerger:
                 continue
             if len(pos) != len(names):
                 raise self._error(f"message has {len(pos)} positions for {len(names)} joint names")
+            yield log_time, msg.header.stamp.sec * 1_000_000_000 + msg.header.stamp.nanosec, (names, pos)
+
+    def samples_of(self, raw: Iterable[tuple[int, bytes]]) -> Iterator[JointSample]:
+        latest: dict[str, float] = {}
+        fresh: set[str] = set()
+        group_stamp, group = None, {}
+        for log_time, stamp, (names, pos) in self.zero.apply(self._hand_messages(raw)):
+            self.lag.add(log_time, stamp)
             if group_stamp is not None and stamp != group_stamp:
                 if stamp < group_stamp:
                     raise self._error(f"stamps go backwards ({stamp} ns after {group_stamp} ns)")
@@ -170,6 +173,53 @@ class JointMerger:
         return RecordingError(f"{self.path}: {self.topic} {text}", str(self.path))
 
 
+class ZeroStamps:
+    """Header stamps left at 0 (ROS time 0: not set) on one topic, decided on its first
+    :data:`ZERO_PROBE` messages: when every one of them is stamped 0 while logged later, the
+    publisher never stamps, and every message of the topic takes its log time (``by_log_time``);
+    otherwise a message stamped 0 (one published before a simulated clock ran, say) is dropped.
+    ``zero`` counts the messages stamped 0, ``dropped`` those dropped."""
+
+    def __init__(self):
+        self.by_log_time: bool | None = None
+        self.zero = self.dropped = 0
+
+    def apply(self, items: Iterable[tuple[int, int, object]]) -> Iterator[tuple[int, int, object]]:
+        """``(log time, stamp, payload)`` with the stamps the rule gives, in the same order."""
+        held: list = []
+        for log_time, stamp, payload in items:
+            unset = stamp == 0 and log_time != 0
+            self.zero += unset
+            if self.by_log_time is None:
+                if unset:
+                    held.append((log_time, payload))
+                    if len(held) < ZERO_PROBE:
+                        continue
+                    self.by_log_time = True
+                    yield from ((t, t, p) for t, p in held)
+                    held = []
+                    continue
+                self.by_log_time, self.dropped = False, len(held)  # those before the first stamp
+                held = []
+            if self.by_log_time:
+                yield log_time, log_time, payload
+            elif unset:
+                self.dropped += 1
+            else:
+                yield log_time, stamp, payload
+        if held:  # fewer than ZERO_PROBE messages, all stamped 0
+            self.by_log_time = True
+            yield from ((t, t, p) for t, p in held)
+
+    def note(self, what: str, total: int) -> str | None:
+        """The warning for ``total`` messages of ``what`` (None when every stamp was set)."""
+        if self.by_log_time and self.zero:
+            return f"{self.zero} of {total} {what} have no header stamp (0): the topic is read by its log times"
+        if self.dropped:
+            return f"{self.dropped} of {total} {what} are stamped 0 among stamped ones and were dropped"
+        return None
+
+
 class Lag:
     """The delay of a topic's messages, log time - header stamp (ns), over its first
     :data:`LAG_MESSAGES` messages: two topics whose delays differ by far more than a frame
@@ -187,10 +237,22 @@ class Lag:
         return statistics.median(self.values) if self.values else None
 
 
+def _peeked(raw: Iterable[tuple[int, bytes]], encoding: str, counter: dict) -> Iterator[tuple[int, int, bytes]]:
+    """``(log time, header stamp, data)`` of the frames whose stamp can be read (the others counted)."""
+    for log_time, data in raw:
+        try:
+            stamp = peek_stamp(data, encoding)
+        except Exception:
+            counter["broken"] += 1
+            continue
+        counter["frames"] += 1
+        yield log_time, stamp, data
+
+
 def frames_of(raw: Iterable[tuple[int, bytes]], encoding: str, by_log_time: bool, counter: dict,
-              lag: Lag | None = None) -> Iterator[Frame]:
+              lag: Lag | None = None, zero: ZeroStamps | None = None) -> Iterator[Frame]:
     """Tactile frames in key order (a small reorder buffer; later stragglers and repeats
-    counted); a header stamp of 0 is replaced by the log time (counted as ``unstamped``)."""
+    counted); header stamps left at 0 as :class:`ZeroStamps` says."""
     heap: list = []
     last = None
     n = 0
@@ -204,19 +266,11 @@ def frames_of(raw: Iterable[tuple[int, bytes]], encoding: str, by_log_time: bool
         last = key
         return frame
 
-    for log_time, data in raw:
-        try:
-            stamp = peek_stamp(data, encoding)
-        except Exception:
-            counter["broken"] += 1
-            continue
-        if stamp == 0 and log_time:  # an unset header (ROS time 0): the message's log time stands in
-            stamp = log_time
-            counter["unstamped"] += 1
+    zero = zero if zero is not None else ZeroStamps()
+    for log_time, stamp, data in zero.apply(_peeked(raw, encoding, counter)):
         if lag is not None:
             lag.add(log_time, stamp)
         key = log_time if by_log_time else stamp
-        counter["frames"] += 1
         heapq.heappush(heap, (key, n, Frame(key, stamp, data)))
         n += 1
         if len(heap) > REORDER_FRAMES:
@@ -374,6 +428,10 @@ class PadReader:
         if self.frames and self.doubled == self.frames:
             raise RecordingError(f"{self.path}: every {self.topic} frame holds matrix {a} or {b} twice",
                                  str(self.path))
+        if self.frames and self.missing + self.doubled + self.out_of_range == self.frames:
+            raise RecordingError(f"{self.path}: every {self.topic} frame was dropped ({self.missing} lack matrix {a} "
+                                 f"or {b}, {self.doubled} hold one twice, {self.out_of_range} hold counts outside "
+                                 f"0 ... {self.max_count})", str(self.path))
         out = []
         if self.missing:
             out.append(f"{self.missing} of {self.frames} tactile frames lack matrix {a} or {b} and were dropped")

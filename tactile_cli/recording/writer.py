@@ -211,8 +211,8 @@ class RecordingWriter:
       one): finishes the file with ``complete = false, reason = interrupted`` and renames it
       to ``path``, so the run so far is kept where the user asked for it; if ``path`` held a
       file when the writer opened (``force``), that file stays and the run so far is kept
-      under :attr:`part_path` instead. Either way the exception's ``recording`` attribute
-      names where it is;
+      under :attr:`part_path` instead. Either way, once the file is finished, the
+      exception's ``recording`` attribute names where it is;
     * by any other exception: finishes the file with ``reason = error: ...`` but leaves it
       under :attr:`part_path` (noted on the exception): ``path`` stays as it was. A full
       disk removes the temporary file instead.
@@ -268,16 +268,16 @@ class RecordingWriter:
             self._out.discard()  # a full disk: do not leave the temporary file filling it
             return False
         keep = not interrupted or self._replaces
-        if interrupted:  # where the run so far is, for the caller's message
-            exc.recording = self.part_path if keep else self.path
         try:
-            self.close(RunStatus(complete=False, reason=reason, iterations=self._n_steps), keep=keep)
+            where = self.close(RunStatus(complete=False, reason=reason, iterations=self._n_steps), keep=keep)
         except Exception as close_exc:  # keep the original exception; note the second one
             self._out.discard() if isinstance(close_exc, OSError) and close_exc.errno == errno.ENOSPC else None
             if hasattr(exc, "add_note"):  # Python >= 3.11
                 exc.add_note(f"closing the recording {self.path} failed too: {close_exc}")
         else:
-            if not interrupted and hasattr(exc, "add_note"):
+            if interrupted:  # where the run so far is, for the caller's message
+                exc.recording = where
+            elif hasattr(exc, "add_note"):
                 exc.add_note(f"the recording so far is in {self.part_path}")
         return False
 

@@ -153,6 +153,8 @@ def make_grid(data: dict | None = None, base_dir=None, objects: Iterable[str] = 
         raise GridError(f"objects = {file_objects!r}: expected a list of object names or JSON files", "objects")
     base = pathlib.Path(base_dir) if base_dir is not None else None
     file_objects = [_resolve(o, base) for o in file_objects]
+    if any(not o for o in objects):
+        raise GridError("--object: the object name is empty", "object")
     objs = tuple(objects) or tuple(file_objects)
     if not objs:
         raise GridError("no objects: give --object (repeatable) or 'objects = [...]' in the grid file", "objects")
