@@ -260,10 +260,27 @@ def test_tactile_stamps_on_another_clock_are_warned_about(sample, tmp_path):
     ts = fx.typestore(True)
     msgs = _restamped(fx.driver_messages(sample.measurements[:40], ros1=True), ts, "tactile", -4 * 10**9)
     path = fx.write(None, tmp_path / "offset", "bag", messages=msgs)
-    result = invoke("fit", path)
-    assert "the tactile frames' header stamps run 4.000 s behind the joint states'" in result.stderr
+    result = invoke("fit", path)  # no frame within half a period of a joint state: nothing pairs
+    assert result.exit_code == 2 and "the tactile frames' header stamps run 4.000 s behind the joint states'" \
+        in result.stderr and result.stderr.strip().endswith("pair them so with --stamps log")
+    some = fx.write(None, tmp_path / "some", "bag", messages=_restamped(
+        fx.driver_messages(sample.measurements[:40], ros1=True), ts, "tactile", -10**9))
+    warned = invoke("fit", some)  # some pairs, on the wrong frames: a warning
+    assert "header stamps run 1.000 s behind" in warned.stderr and "(use --stamps log)" in warned.stderr
     plain = fx.write(None, tmp_path / "plain", "bag", messages=fx.driver_messages(sample.measurements[:40], ros1=True))
     assert "header stamps run" not in invoke("fit", plain).stderr
+    # paired by their log times, the frames meet their joint states again
+    by_log = invoke("fit", path, "--stamps", "log", "--format", "json")
+    assert by_log.exit_code == 0 and "header stamps run" not in by_log.stderr
+    expected = strict_json(invoke("fit", plain, "--stamps", "log", "--format", "json").stdout)
+    assert strict_json(by_log.stdout)["fingers"] == expected["fingers"]
+    assert len(strict_json(by_log.stdout)["iterations"]) == 40
+    config = tmp_path / "hand.toml"
+    config.write_text('stamps = "log"\n')
+    assert strict_json(invoke("fit", path, "--config", config, "--format", "json").stdout)["fingers"] == expected["fingers"]
+    config.write_text('stamps = "wall"\n')
+    bad = invoke("fit", path, "--config", config)
+    assert bad.exit_code == 2 and "hand.toml: stamps: expected 'header' or 'log'" in bad.stderr
 
 
 def test_a_chosen_topic_of_the_drivers_type_under_another_name_is_read(sample, tmp_path):

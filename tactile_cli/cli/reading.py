@@ -23,7 +23,7 @@ from .common import UsageFailure, stdout_write
 
 #: the option of each reading setting (library errors and advice name the setting)
 FLAGS = {"joint_topic": "--joint-topic", "tactile_topic": "--tactile-topic", "pads": "--pads",
-         "force_per_count_mn": "--force-per-count-mn", "joint_stiffness": "--joint-stiffness"}
+         "force_per_count_mn": "--force-per-count-mn", "joint_stiffness": "--joint-stiffness", "stamps": "--stamps"}
 
 
 def parse_pads(text) -> tuple[int, int]:
@@ -72,8 +72,15 @@ def _per_count(value) -> float:
     return v
 
 
+def parse_stamps(value) -> str:
+    """``"header"`` or ``"log"``; ValueError if not."""
+    if value not in ("header", "log"):
+        raise ValueError(f"expected 'header' or 'log', got {value!r}")
+    return value
+
+
 _KEYS = {"joint_topic": str, "tactile_topic": str, "pads": parse_pads, "force_per_count_mn": _per_count,
-         "joint_stiffness": parse_stiffness}
+         "joint_stiffness": parse_stiffness, "stamps": parse_stamps}
 
 
 def load_reading_config(path: str) -> dict:
@@ -96,11 +103,11 @@ def load_reading_config(path: str) -> dict:
 
 
 def reading_options(func):
-    """``--joint-topic``, ``--tactile-topic``, ``--pads``, ``--force-per-count-mn``, ``--config``."""
+    """``--joint-topic``, ``--tactile-topic``, ``--pads``, ``--force-per-count-mn``, ``--stamps``, ``--config``."""
     options = [
         click.option("--config", "reading_config", default=None, metavar="FILE.toml",
                      help="reading settings of a hand (joint_topic, tactile_topic, pads, force_per_count_mn, "
-                          "joint_stiffness); options given here win"),
+                          "joint_stiffness, stamps); options given here win"),
         click.option("--joint-topic", default=None, metavar="TOPIC",
                      help="the sensor_msgs/JointState topic (when the recording has several)"),
         click.option("--tactile-topic", default=None, metavar="TOPIC",
@@ -111,6 +118,9 @@ def reading_options(func):
         click.option("--force-per-count-mn", "force_per_count_mn", type=float, default=None, metavar="MN",
                      help="tactile calibration [mN per count] for a recording without one (default: the "
                           "recording's, else the DSA 9205 datasheet's 0.708)"),
+        click.option("--stamps", type=click.Choice(["header", "log"]), default=None,
+                     help="pair joint states and tactile frames by their header stamps (default) or by the "
+                          "times they were logged (for stamps from two clocks)"),
     ]
     for option in reversed(options):
         func = option(func)
@@ -120,7 +130,7 @@ def reading_options(func):
 def reading_settings(kwargs: dict) -> tuple[Selection, dict]:
     """Pop the reading options from a command's ``kwargs``: the Selection, and all settings
     (file values under the command line's)."""
-    given = {k: kwargs.pop(k) for k in ("joint_topic", "tactile_topic", "pads", "force_per_count_mn")}
+    given = {k: kwargs.pop(k) for k in ("joint_topic", "tactile_topic", "pads", "force_per_count_mn", "stamps")}
     path = kwargs.pop("reading_config")
     settings = load_reading_config(path) if path else {}
     settings.update({k: v for k, v in given.items() if v is not None})
@@ -131,7 +141,8 @@ def reading_settings(kwargs: dict) -> tuple[Selection, dict]:
             raise UsageFailure(f"--force-per-count-mn: {exc}") from None
     per_count = settings.get("force_per_count_mn")
     selection = Selection(settings.get("joint_topic"), settings.get("tactile_topic"), settings.get("pads"),
-                          Calibration(force_per_count_n=None if per_count is None else per_count * 1e-3))
+                          Calibration(force_per_count_n=None if per_count is None else per_count * 1e-3),
+                          settings.get("stamps"))
     return selection, settings
 
 
@@ -151,7 +162,8 @@ def reading_errors(func):
             return func(*args, **kwargs)
         except SelectionError as exc:  # (a setting already given: the message says what is wrong with it)
             given = kwargs.get(exc.field) is not None
-            raise UsageFailure(str(exc) if given else f"{exc} with {FLAGS.get(exc.field, exc.field)}") from None
+            value = f" {exc.value}" if exc.value is not None else ""
+            raise UsageFailure(str(exc) if given else f"{exc} with {FLAGS.get(exc.field, exc.field)}{value}") from None
 
     return wrapper
 

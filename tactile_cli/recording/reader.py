@@ -53,6 +53,7 @@ class Selection:
     tactile_topic: str | None = None
     pads: tuple[int, int] | None = None
     calibration: Calibration = Calibration()
+    stamps: str | None = None  # "log": pair by the log times instead of the header stamps
 
 
 #: joint and tactile delays (log time - header stamp) further apart than this are warned about
@@ -62,11 +63,12 @@ _KIND_TOPICS = {"steps": (TOPIC_STEP,), "truth": (TOPIC_POSE, TOPIC_CONTACTS), "
 
 
 class SelectionError(RecordingError):
-    """The topics or pads to read are ambiguous or absent; ``field`` is the setting to give."""
+    """The topics or pads to read are ambiguous or absent; ``field`` is the setting to give
+    (``value``: the value that would do, when the reader knows it)."""
 
-    def __init__(self, message: str, path, field: str):
+    def __init__(self, message: str, path, field: str, value: str | None = None):
         super().__init__(message, path)
-        self.field = field
+        self.field, self.value = field, value
 
 
 class MissingTopicError(RecordingError):
@@ -148,6 +150,9 @@ class RecordingStream:
         self.tactile_topic = self._choose(TYPE_TACTILE, selection.tactile_topic, "tactile_topic")
         default_pads = V1_PADS if version == "1" else DRIVER_PADS
         self.pads = selection.pads or default_pads
+        if selection.stamps not in (None, "header", "log"):
+            raise ValueError(f"stamps must be 'header' or 'log', got {selection.stamps!r}")  # the CLI offers these
+        self.stamps = selection.stamps or "header"
         self.pads_chosen = selection.pads is not None
         #: the pads and calibration the recording's own controller read (what its steps came from)
         self.as_recorded = tuple(self.pads) == tuple(default_pads) and selection.calibration.force_per_count_n is None
@@ -223,11 +228,13 @@ class RecordingStream:
         """The paired samples, in stamp order (see the module docstring)."""
         if not self._measured:
             raise RuntimeError("the measurements were left out (records(measurements=False))")
-        merger = JointMerger(self.path, self.joint_topic, self.source.decoder(self.joint_topic)[0])
+        by_log = True if self.stamps == "log" else None
+        merger = JointMerger(self.path, self.joint_topic, self.source.decoder(self.joint_topic)[0],
+                             zero=ZeroStamps(by_log))
         pads = self._pad_reader()
         counter: Counter = Counter()
         encoding = self.source.topics[self.tactile_topic].encoding
-        frame_lag, frame_zero = Lag(), ZeroStamps()
+        frame_lag, frame_zero = Lag(), ZeroStamps(by_log)
         frames = frames_of(self._demux.stream(self.tactile_topic), encoding, self.own, counter, frame_lag, frame_zero)
         stats = Pairing("as recorded" if self.own else "nearest")
         pairing = pair_exact if self.own else pair_nearest
@@ -255,16 +262,20 @@ class RecordingStream:
         stamps = [n for n in (merger.zero.note(f"{self.joint_topic} messages of the hand", hand),
                               frame_zero.note("tactile frames", counter["frames"])) if n]
         joint_lag, tactile_lag = merger.lag.median_ns, frame_lag.median_ns
-        if not self.own and joint_lag is not None and tactile_lag is not None \
+        if not self.own and self.stamps != "log" and joint_lag is not None and tactile_lag is not None \
                 and abs(tactile_lag - joint_lag) > LAG_WARNING_NS:
             ahead = "behind" if tactile_lag > joint_lag else "ahead of"
-            stamps.append(f"the tactile frames' header stamps run {abs(tactile_lag - joint_lag) / NS:.3f} s {ahead} "
-                          "the joint states', relative to when each was logged (two clocks, or a late topic?): the "
-                          "pairing uses the header stamps")
+            stamps.append(Advice(f"the tactile frames' header stamps run {abs(tactile_lag - joint_lag) / NS:.3f} s "
+                                 f"{ahead} the joint states', relative to when each was logged (two clocks, or a late "
+                                 "topic?): the pairing uses the header stamps; the log times pair them on one clock",
+                                 "stamps", "log"))
         if not stats.pairs:
-            raise RecordingError(f"{self.path}: no joint state matches a tactile frame in time "
-                                 f"({merger.samples} joint samples, {counter['frames']} frames)"
-                                 + "".join(f"; {w}" for w in [*stamps, self._format_note] if w), str(self.path))
+            text = (f"{self.path}: no joint state matches a tactile frame in time ({merger.samples} joint samples, "
+                    f"{counter['frames']} frames)" + "".join(f"; {w}" for w in [*stamps, self._format_note] if w))
+            advice = next((w for w in stamps if isinstance(w, Advice)), None)
+            if advice is not None:  # the stamps of two clocks: the log times would pair them
+                raise SelectionError(text + ": pair them so", str(self.path), advice.setting, advice.value)
+            raise RecordingError(text, str(self.path))
         out = self.warnings
         out += stamps
         if merger.knuckle_off_rad > math.radians(2.0):

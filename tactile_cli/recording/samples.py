@@ -180,8 +180,9 @@ class ZeroStamps:
     otherwise a message stamped 0 (one published before a simulated clock ran, say) is dropped.
     ``zero`` counts the messages stamped 0, ``dropped`` those dropped."""
 
-    def __init__(self):
-        self.by_log_time: bool | None = None
+    def __init__(self, by_log_time: bool | None = None):
+        self.by_log_time = by_log_time  # True from the start: the user chose the log times
+        self.chosen = by_log_time is not None
         self.zero = self.dropped = 0
 
     def apply(self, items: Iterable[tuple[int, int, object]]) -> Iterator[tuple[int, int, object]]:
@@ -213,6 +214,8 @@ class ZeroStamps:
 
     def note(self, what: str, total: int) -> str | None:
         """The warning for ``total`` messages of ``what`` (None when every stamp was set)."""
+        if self.chosen:
+            return None
         if self.by_log_time and self.zero:
             return f"{self.zero} of {total} {what} have no header stamp (0): the topic is read by its log times"
         if self.dropped:
