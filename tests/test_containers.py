@@ -362,3 +362,26 @@ def test_a_standalone_mcap_with_idl_schemas_is_read(sample, tmp_path):
     assert idl.exit_code == 0, idl.output
     plain = fx.write(None, tmp_path / "plain", "mcap-cdr", messages=msgs)
     assert strict_json(idl.stdout)["fingers"] == strict_json(invoke("fit", plain, "--format", "json").stdout)["fingers"]
+
+
+def test_a_file_compressed_rosbag2_and_a_renamed_storage_file(sample, tmp_path):
+    from rosbags.rosbag2 import CompressionFormat, CompressionMode
+    from rosbags.rosbag2 import Writer as Writer2
+
+    msgs = fx.driver_messages(sample.measurements[:10], ros1=False)
+    ts = fx.typestore(False)
+    folder = tmp_path / "zstd"
+    w = Writer2(folder, version=9, storage_plugin=fx.StoragePlugin.SQLITE3)
+    w.set_compression(CompressionMode.FILE, CompressionFormat.ZSTD)
+    with w:
+        fx._write_all(w, msgs, ts, ts.serialize_cdr)
+    assert any(f.name.endswith(".db3.zstd") for f in folder.iterdir())
+    info = strict_json(invoke("info", folder, "--format", "json").stdout)
+    assert info["container"] == "rosbag2 (sqlite3)"
+    plain = fx.write(None, tmp_path / "plain", "rosbag2-sqlite3", messages=msgs)
+    (db3,) = plain.glob("*.db3")
+    renamed = tmp_path / "copy.sqlite"
+    shutil.copy(db3, renamed)
+    result = invoke("fit", renamed)
+    assert result.exit_code == 1
+    assert "an SQLite file: a rosbag2 storage file must be named *.db3 to be read" in result.stderr

@@ -242,7 +242,9 @@ class RosbagsSource(Source):
                 topic.count = (topic.count or 0) + c.msgcount
         if kind != "ROS 1 bag":
             files = [p] if p.is_file() else list(p.iterdir())
-            storage = sorted({{".mcap": "mcap", ".db3": "sqlite3"}.get(f.suffix) for f in files} - {None})
+            # (a file-compressed bag's storage files end in .mcap.zstd / .db3.zstd)
+            suffixes = {pathlib.Path(f.name.removesuffix(".zstd")).suffix for f in files}
+            storage = sorted({{".mcap": "mcap", ".db3": "sqlite3"}.get(x) for x in suffixes} - {None})
             self.kind = f"rosbag2 ({', '.join(storage) or 'unknown storage'})"
 
     def close(self) -> None:
@@ -327,6 +329,9 @@ def open_source(path: str | os.PathLike) -> Source:
         if p.suffix != ".bag":
             raise _error(p, "a ROS 1 bag must be named *.bag to be read")
         return RosbagsSource(p, "ROS 1 bag")
-    if head.startswith(SQLITE_MAGIC) and p.suffix == ".db3":
+    if head.startswith(SQLITE_MAGIC):
+        if p.suffix != ".db3":
+            raise _error(p, "an SQLite file: a rosbag2 storage file must be named *.db3 to be read (or give "
+                            "its folder)")
         return RosbagsSource(p, "rosbag2")
     raise _error(p, "not a recording: neither an MCAP file nor a ROS 1 bag (bad magic bytes)")
