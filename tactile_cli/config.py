@@ -136,6 +136,10 @@ class RunConfig:
 
     def __post_init__(self) -> None:
         self._resolve_profile()
+        period, dt = getattr(self.sensor, "frame_period_s", None), self.plant.dt_s
+        if period is not None and period < dt:  # (a frame a step at most: else endless frames per step)
+            raise ParameterError("sensor.frame_period_ms", f"the tactile frame period must be at least one physics "
+                                                           f"step ({dt * 1e3:g} ms), got {period * 1e3!r} ms")
         if isinstance(self.seed, bool) or not isinstance(self.seed, int) or not 0 <= self.seed < 2 ** 63:
             raise ParameterError("seed", f"seed must be an integer >= 0, got {self.seed!r}")
         limit = self.max_iterations_per_segment

@@ -49,12 +49,19 @@ def grasp_pose(config: RunConfig, rng: np.random.Generator):
     return q_open, pose, a0
 
 
-def blind_grasp(plant, config: RunConfig, a0: float, fault) -> Stop | None:
+def blind_grasp(plant, config: RunConfig, a0: float, fault, stop_requested=None) -> Stop | None:
     """Close until both pads report contact, release the support, settle at F_d.
 
     ``fault(support_pose)`` is the runner's check for a dropped object or diverged
-    physics (a Stop or None). Returns None on success, else why the grasp failed.
+    physics (a Stop or None); ``stop_requested`` (a callable, as :func:`tactile_cli.runner.run`
+    takes it) is polled at each command, and KeyboardInterrupt raised when it says so.
+    Returns None on success, else why the grasp failed.
     """
+
+    def poll():
+        if stop_requested is not None and stop_requested():
+            raise KeyboardInterrupt
+
     g, ctrl = config.grasp, config.controller
     layout = config.layout
     dt_close = 0.01
@@ -69,6 +76,7 @@ def blind_grasp(plant, config: RunConfig, a0: float, fault) -> Stop | None:
     if limited:  # close on a low motor current (a grip), so that a late contact reading cannot crush
         plant.set_torque_share(g.close_torque_share)
     for _ in range(int(g.max_close_s / dt_close)):  # close, each finger stops at its first contact
+        poll()
         forces = pad_forces()
         for i in range(2):
             touching[i] = touching[i] or forces[i] >= g.contact_force_n
@@ -94,6 +102,7 @@ def blind_grasp(plant, config: RunConfig, a0: float, fault) -> Stop | None:
     support = plant.object_pose()
     target_n = g.squeeze_force_n if g.squeeze_force_n is not None else ctrl.force_target_n
     for _ in range(g.max_squeeze_steps):
+        poll()
         forces = pad_forces()
         if released:
             stop = fault(support)

@@ -126,7 +126,7 @@ def run(config: RunConfig, sink=None, progress=None, stop_requested=None) -> Run
     wall = dict.fromkeys(("physics", "sensor", "controller", "logging", "grasp"), 0.0)
     t0 = time.perf_counter()
     drop = config.drop_distance_m
-    failure = blind_grasp(plant, config, a0, lambda support: _fault(plant, support, drop))
+    failure = blind_grasp(plant, config, a0, lambda support: _fault(plant, support, drop), stop_requested)
     wall["grasp"] = time.perf_counter() - t0
     if failure is not None:
         return RunSummary(config.spec.name, config.seed, (), 0, plant.time_ns * 1e-9, failure, WallTimes(**wall),

@@ -108,3 +108,22 @@ def test_the_pads_hold_with_the_friction_coefficient_of_the_plant(profile):
         f.surface.each_arbiter(lambda arb: seen.append(arb.friction)
                                if plant.obj_shape in arb.shapes else None)
     assert seen and all(mu == pytest.approx(0.35) for mu in seen), seen
+
+
+@pytest.mark.parametrize("profile", ["sdh2", "ideal"])
+def test_a_stop_request_stops_the_blind_grasp_at_its_next_command(profile):
+    """SIGTERM during a slow grasp (a small step, many solver iterations) stops it there."""
+    from tactile_cli.grasp import blind_grasp
+    from tactile_cli.runner import make_plant
+
+    cfg = RunConfig(make_object("ellipse"), profile=profile)
+    plant, a0 = make_plant(cfg)
+    polls = []
+
+    def stop_requested():
+        polls.append(plant.steps)
+        return len(polls) > 3
+
+    with pytest.raises(KeyboardInterrupt):
+        blind_grasp(plant, cfg, a0, lambda support: None, stop_requested)
+    assert len(polls) == 4 and polls[0] < polls[1] < polls[3]  # polled at every command, stopped at the 4th

@@ -13,6 +13,14 @@ from ..errors import ParameterError
 from ..params import ParamSpec
 
 
+#: guards against values that only make a run endless (Chipmunk's default is 10 iterations)
+MAX_SOLVER_ITERATIONS = 1000
+#: the longest iteration period (s): a command every 10 s of simulated time
+MAX_PERIOD_S = 10.0
+#: the physics step's range (s): below, a run takes millions of steps an iteration; above,
+#: the 2 ms explicit steps the rubber and the servos are written for are far exceeded
+MIN_DT_S, MAX_DT_S = 1e-5, 0.1
+
 @dataclass(frozen=True)
 class PlantParams:
     """Physical parameters of the simulated hand (SI)."""
@@ -32,10 +40,12 @@ class PlantParams:
     sensor_frame_steps: int = 5  # the tactile frame integrates the contact over its last steps
 
     def __post_init__(self) -> None:
-        if not (self.dt_s > 0 and math.isfinite(self.dt_s)):
-            raise ParameterError("plant.dt_ms", f"plant dt must be a finite number > 0, got {self.dt_s!r} s")
-        if not (math.isfinite(self.motion_time_s) and self.motion_time_s >= self.dt_s):
-            raise ParameterError("plant.motion_time_ms", "plant motion time must be at least one physics step")
+        if not (math.isfinite(self.dt_s) and MIN_DT_S <= self.dt_s <= MAX_DT_S):
+            raise ParameterError("plant.dt_ms", f"plant dt must be {MIN_DT_S * 1e3:g} ... {MAX_DT_S * 1e3:g} ms, "
+                                                f"got {self.dt_s * 1e3!r} ms")
+        if not (math.isfinite(self.motion_time_s) and self.dt_s <= self.motion_time_s <= MAX_PERIOD_S):
+            raise ParameterError("plant.motion_time_ms", "plant motion time must be at least one physics step and "
+                                                         f"at most {MAX_PERIOD_S * 1e3:.0f} ms")
         steps = self.motion_time_s / self.dt_s
         if abs(steps - round(steps)) > 1e-9:
             raise ParameterError("plant.motion_time_ms", "plant motion time must be a whole multiple of the step dt")
@@ -53,8 +63,9 @@ class PlantParams:
             raise ParameterError("plant.friction", f"plant friction must be a finite number > 0, got {self.friction!r}")
         if not (math.isfinite(self.link_width_m) and self.link_width_m > 0):
             raise ParameterError("plant.link_width_mm", "link width must be > 0")
-        if not self.solver_iterations >= 1:
-            raise ParameterError("plant.solver_iterations", "solver iterations must be >= 1")
+        if not 1 <= self.solver_iterations <= MAX_SOLVER_ITERATIONS:
+            raise ParameterError("plant.solver_iterations", f"solver iterations must be 1 ... {MAX_SOLVER_ITERATIONS}, "
+                                                            f"got {self.solver_iterations!r}")
         if not self.sensor_frame_steps >= 1:
             raise ParameterError("plant.sensor_frame_steps", "sensor frame steps must be >= 1")
 

@@ -13,6 +13,7 @@ from dataclasses import dataclass
 
 from ..errors import ParameterError
 from ..params import ParamSpec
+from .params import MAX_DT_S, MAX_PERIOD_S, MAX_SOLVER_ITERATIONS, MIN_DT_S
 from .servo import PROFILES
 
 _DEG = math.pi / 180.0
@@ -62,14 +63,15 @@ class SDH2Params:
         def bad(key, text):
             return ParameterError(f"plant.{key}", text)
 
-        if not (math.isfinite(self.dt_s) and self.dt_s > 0):
-            raise bad("dt_ms", f"plant dt must be a finite number > 0, got {self.dt_s!r} s")
+        if not (math.isfinite(self.dt_s) and MIN_DT_S <= self.dt_s <= MAX_DT_S):
+            raise bad("dt_ms", f"plant dt must be {MIN_DT_S * 1e3:g} ... {MAX_DT_S * 1e3:g} ms, got {self.dt_s * 1e3!r} ms")
         for key, name in (("period_ms", "period_s"), ("restart_delay_ms", "restart_delay_s")):
             steps = getattr(self, name) / self.dt_s
             if not (math.isfinite(steps) and abs(steps - round(steps)) < 1e-9):
                 raise bad(key, f"{key} must be a whole multiple of the physics step")
-        if not self.period_s >= self.dt_s:
-            raise bad("period_ms", "the iteration period must be at least one physics step")
+        if not self.dt_s <= self.period_s <= MAX_PERIOD_S:
+            raise bad("period_ms", f"the iteration period must be at least one physics step and at most "
+                                   f"{MAX_PERIOD_S * 1e3:.0f} ms")
         if not 0 <= self.restart_delay_s < self.period_s:
             raise bad("restart_delay_ms", "the restart delay must be >= 0 and shorter than the period")
         for key, name in (("velocity_deg_s", "velocity_rad_s"), ("accel_deg_s2", "accel_rad_s2"),
@@ -98,8 +100,9 @@ class SDH2Params:
             raise bad("joint_damping_nms_per_rad", "joint damping must be two numbers >= 0")
         if not self.pad_mass_kg < self.link_mass_kg[1]:
             raise bad("pad_mass_g", "the pad is part of the distal link: its mass must be below the link's")
-        if not self.solver_iterations >= 1:
-            raise bad("solver_iterations", "solver iterations must be >= 1")
+        if not 1 <= self.solver_iterations <= MAX_SOLVER_ITERATIONS:
+            raise bad("solver_iterations", f"solver iterations must be 1 ... {MAX_SOLVER_ITERATIONS}, "
+                                           f"got {self.solver_iterations!r}")
         if not self.pad_update_steps >= 1:
             raise bad("pad_update_steps", "pad update steps must be >= 1")
 
