@@ -2,6 +2,7 @@
 
 import json
 import os
+import pathlib
 import time
 
 import pytest
@@ -210,13 +211,33 @@ def test_a_run_whose_worker_dies_is_retried_then_failed(tmp_path):
     outcomes = execute.execute(runs, tmp_path, workers=1, fn=die_on_seed_1)
     by_seed = {o.name[-1]: o for o in outcomes}
     assert by_seed["1"].status == execute.FAILED and "worker process died twice" in by_seed["1"].reason
+    assert by_seed["0"].status == execute.OK  # the run the broken pool took down with it, retried
     assert (tmp_path / f"{runs[1].name}.failed.json").exists()
+
+
+def test_a_run_retried_after_its_worker_died_leaves_no_temporary_file(tmp_path):
+    runs = grid_lib.expand(grid_lib.make_grid(objects=["circle"], seeds=2, values={"protocol": "+1c,0", "window": 3}))
+    outcomes = execute.execute(runs, tmp_path, workers=1, fn=die_once_on_seed_1)
+    assert all(o.status == execute.OK for o in outcomes)
+    assert not list(tmp_path.glob(".*.part"))  # what the dead worker left is cleared before the retry
+
+
+def die_once_on_seed_1(run, path):
+    path = pathlib.Path(path)
+    marker = path.with_name("died-once")
+    if run.seed == 1 and not marker.exists():
+        marker.touch()
+        path.with_name(f".{path.name}.dead.part").write_bytes(b"\x89MCAP0\r\n")  # as a killed writer leaves it
+        os._exit(3)
+    from tactile_cli.sweep.execute import run_one
+
+    return run_one(run, str(path))
 
 
 def die_on_seed_1(run, path):
     if run.seed == 1:
         os._exit(3)
-    from tactile_cli.sweep import run_one
+    from tactile_cli.sweep.execute import run_one
 
     return run_one(run, path)
 

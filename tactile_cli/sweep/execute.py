@@ -268,6 +268,8 @@ def run_local(runs: list[Run], out_dir, workers: int, fn: Callable = run_one) ->
             pool.stop_now()
             raise
         pool.executor.shutdown(wait=True)
+        for run in retry:  # what the broken pool's workers left of them (their temporary files)
+            clear(run, out_dir)
         pending = retry
 
 
