@@ -342,6 +342,16 @@ def test_the_summary_says_how_many_segments_reached_their_target(tmp_path):
     assert "1 of 2 protocol segments did not reach their target" in result.stderr
 
 
+def test_a_run_that_ends_in_its_first_segment_counts_its_segments_once_and_prints_no_nan(tmp_path):
+    result = invoke("simulate", "--plant", "ideal", "--protocol", "+3c,0", "--force-n", "0.01", "-q",
+                    "-o", tmp_path / "x.mcap")
+    assert result.exit_code == 0, result.output
+    assert "0 of 1 segments reached their target" in result.stdout.splitlines()[0]
+    assert ("1 of 2 protocol segments did not reach their target (see the termination column); 1 of 2 were not run"
+            in result.stderr)
+    assert "nan" not in result.stdout
+
+
 def test_a_window_stage_2_can_never_reach_is_refused_and_an_unused_one_is_said(tmp_path):
     """Issue 13, item 13: --window 100000 --protocol +5c said "curvatures yes" and never used them."""
     result = invoke("simulate", "--window", 100000, "--protocol", "+5c", "-o", tmp_path / "x.mcap")

@@ -6,7 +6,7 @@ import math
 
 import click
 
-from ..views.summary import format_summary, reached, slip_warnings
+from ..views.summary import format_summary, not_reached, slip_warnings
 from .common import (DataError, Progress, StopSignals, checked_output, configured_run, exit_interrupted,
                      handle_errors, run_options, stdout_write, warn)
 
@@ -72,7 +72,6 @@ def simulate(config_file, output, force, quiet, **values):
         raise DataError(f"{summary.reason}; nothing to manipulate (recording {out})")
     for text in slip_warnings(summary, config.plant.friction, config.controller.mu):
         warn(text)
-    done, ran = reached(summary)
-    if done < len(config.protocol):
-        warn(f"{len(config.protocol) - done} of {len(config.protocol)} protocol segments did not reach their target "
-             f"(see the termination column)")
+    text = not_reached(summary, len(config.protocol))
+    if text is not None:
+        warn(text)

@@ -35,11 +35,28 @@ def format_summary(summary, path) -> str:
     for s in summary.segments:
         lines.append(
             f"{s.segment + 1:7d}  {math.degrees(s.gamma_target_rad):+5.1f}°  {_mode(s):>11}"
-            f"  {s.iterations:10d}  {s.mean_force_n:10.3f}  {s.force_variance_n2:11.5f}"
+            f"  {s.iterations:10d}  {_number(s.mean_force_n, 10, 3)}  {_number(s.force_variance_n2, 11, 5)}"
             f"  {math.degrees(s.gamma_estimated_rad):+8.2f}°  {math.degrees(s.gamma_true_rad):+9.2f}°"
-            f"  {s.friction_needed:9.2f}  {s.termination}"
+            f"  {_number(s.friction_needed, 9, 2)}  {s.termination}"
         )
     return "\n".join(lines)
+
+
+def _number(value: float, width: int, digits: int) -> str:
+    """A figure of the table, or ``-`` when the segment has none (no measured contact)."""
+    return f"{value:{width}.{digits}f}" if math.isfinite(value) else f"{'-':>{width}}"
+
+
+def not_reached(summary, segments: int) -> str | None:
+    """The warning for a run whose protocol of ``segments`` did not all reach their target."""
+    done, ran = reached(summary)
+    if done == segments:
+        return None
+    missed, skipped = ran - done, segments - ran
+    parts = [f"{missed} of {segments} protocol segments did not reach their target (see the termination column)"
+             if missed else None,
+             f"{skipped} of {segments} were not run (the run ended before them)" if skipped else None]
+    return "; ".join(p for p in parts if p)
 
 
 #: an orientation estimate further than this from the truth at the end of a segment is
