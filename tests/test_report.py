@@ -240,6 +240,18 @@ def test_same_file_twice_counts_once(seeds):
     assert "given more than once, read once" in result.stderr
 
 
+def test_the_same_run_under_two_names_counts_once(seeds, tmp_path):
+    """Copies of one run (or a sweep resumed with another spelling of a value) would count
+    one seed twice and narrow the intervals."""
+    for name in ("a.mcap", "b.mcap"):
+        shutil.copy(seeds[0], tmp_path / name)
+    shutil.copy(seeds[1], tmp_path / "c.mcap")
+    result = invoke("report", tmp_path, "--format", "json")
+    assert result.exit_code == 0
+    assert [r["runs"] for r in strict_json(result.stdout)] == [2, 2]
+    assert "b.mcap: the same run as" in result.stderr and "a.mcap" in result.stderr and "counted once" in result.stderr
+
+
 def test_runs_are_grouped_by_every_parameter_that_differs():
     from tactile_cli.views.table1 import ModeSummary, format_markdown
     from tactile_cli.views.table1_read import run_parameters

@@ -26,7 +26,8 @@ from dataclasses import dataclass, replace
 from typing import Any
 
 from ..errors import GridError, ParameterError
-from ..objects import BUILTIN
+from ..config import parse_protocol
+from ..objects import BUILTIN, parse_size
 from ..options import SPECS, normalise, run_config
 
 #: the status of a run's outcome (:class:`tactile_cli.sweep.execute.Outcome`)
@@ -86,6 +87,31 @@ def _normalise(key: str, value):
         raise GridError(f"parameter {key}: {exc}", key) from None
 
 
+def _canonical_protocol(text: str) -> str:
+    """One spelling of a protocol: ``"2c, 0"``, ``"+2.0c,+0"`` -> ``"+2c,0"``."""
+    return ",".join(("0" if s.gamma_rad == 0 else f"{math.degrees(s.gamma_rad):+g}") + ("c" if s.use_curvatures else "")
+                    for s in parse_protocol(text))
+
+
+def _canonical_size(text: str) -> str:
+    """One spelling of a size in mm: ``"30X42"``, ``"30.0 x 42"`` -> ``"30x42"``; ``"30x30"`` -> ``"30"``."""
+    w, h = (1e3 * v for v in parse_size(text))
+    return f"{w:g}" if w == h else f"{w:g}x{h:g}"
+
+
+#: the string parameters with several spellings of one value: a grid must not hold the same
+#: run twice under two names (the values keep the user's spelling, which names the runs)
+_CANONICAL = {"protocol": _canonical_protocol, "size": _canonical_size}
+
+
+def _same(key: str, value):
+    """What ``value`` of ``key`` is, whatever its spelling (itself when it has one spelling)."""
+    try:
+        return _CANONICAL[key](value) if key in _CANONICAL else value
+    except ValueError:  # (ParameterError too) an invalid value: the cell's validation says why
+        return value
+
+
 def _values(key: str, value) -> tuple:
     spec = SPECS.get(key)
     one_pair = spec is not None and spec.kind == "pair" and bool(value) and not isinstance(value[0], list)
@@ -93,8 +119,12 @@ def _values(key: str, value) -> tuple:
     if not values:
         raise GridError(f"parameter {key}: empty list of values", key)
     out = tuple(_normalise(key, v) for v in values)
-    if len(set(out)) != len(out):
-        raise GridError(f"parameter {key}: a value is repeated in {list(values)!r}", key)
+    same = [_same(key, v) for v in out]
+    if len(set(same)) != len(same):
+        first = next(v for v in same if same.count(v) > 1)
+        spelt = [repr(v) for v, c in zip(out, same) if c == first]
+        raise GridError(f"parameter {key}: a value is repeated in {list(values)!r}"
+                        + (f" ({' and '.join(spelt)} are the same)" if len(set(spelt)) > 1 else ""), key)
     return out
 
 

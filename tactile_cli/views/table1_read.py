@@ -17,7 +17,7 @@ from typing import Callable, Iterable
 from ..errors import RecordingError
 from ..pad import pad_contact
 from ..params import CONTROLLER_SPECS
-from ..recording import Advice, Recording, Selection, decode, open_recording, read_recording
+from ..recording import META_RUN, META_STATUS, Advice, Recording, Selection, decode, open_recording, read_recording
 from ..recording.schema import TOPIC_STEP
 
 #: run parameters that never tell runs apart in a report
@@ -166,6 +166,15 @@ def recording_files(paths: Iterable) -> tuple[list[pathlib.Path], list[str]]:
     return files, warnings
 
 
+def _run_identity(metadata: dict):
+    """What makes a simulated run the same run (every metadata record but its status), or
+    None for a recording without run metadata (a real hand's)."""
+    if META_RUN not in metadata:
+        return None
+    return tuple(sorted((name, tuple(sorted(record.items()))) for name, record in metadata.items()
+                        if name != META_STATUS))
+
+
 def stream_summaries(paths: Iterable, on_warning: Callable[[str], None], plots_dir=None,
                      on_progress: Callable[[int, int, pathlib.Path], None] | None = None,
                      selection: Selection | None = None) -> list[ModeSummary]:
@@ -181,12 +190,20 @@ def stream_summaries(paths: Iterable, on_warning: Callable[[str], None], plots_d
         on_warning(w)
     out: list[ModeSummary] = []
     read, names, assumed = 0, set(), set()
+    runs: dict = {}  # a simulated run's metadata -> its first file: the same run twice is counted once
     for n, f in enumerate(files):
         if on_progress is not None:
             on_progress(n, len(files), f)
         try:
             with open_recording(f, selection, topics={"steps", "timing"}) as rec:
                 has_steps = TOPIC_STEP in rec.source.topics  # then the joints and texels are not read
+                identity = _run_identity(rec.metadata)
+                if identity is not None and identity in runs:
+                    on_warning(f"{f}: the same run as {runs[identity]} (equal parameters, seed and tool version): "
+                               "counted once")
+                    continue
+                if identity is not None:
+                    runs[identity] = f
                 streams = rec.records(measurements=not has_steps)
                 summaries = summarize_streams(rec.path, rec.metadata, () if has_steps else rec.measurements(),
                                               streams.get("steps", ()), streams.get("timing", ()), selection)
