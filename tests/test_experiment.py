@@ -52,6 +52,16 @@ def test_matched_speed_slows_the_faster_mode_and_verdicts_follow_the_interval():
     assert verdict(2.0, [1.2, 3.0]).startswith("higher with curvatures")
     assert verdict(1.0, [0.7, 1.3]).startswith("no significant difference")
     assert verdict(1.0, None).startswith("too few runs")
+    never = {"with": {"runs": 5, "curvature_iterations": 0.0}, "without": {"runs": 5}}
+    assert verdict(1.0, [1.0, 1.0], never).startswith("no comparison: the runs with curvatures never used one")
+    used = {"with": {"runs": 5, "curvature_iterations": 12.0}, "without": {"runs": 5}}
+    assert verdict(1.0, [0.7, 1.3], used).startswith("no significant difference")
+
+
+def test_scoring_counts_the_steps_that_used_a_local_curvature():
+    steps = [(0, True, 4.0, True, 0), (0, True, 4.1, True, 1), (0, True, 3.9, True, 1), (1, False, 4.0, True, 0)]
+    out = score(steps, [0.0, 0.01, 0.02, 0.03], 4.0)
+    assert out[True].curvature_iterations == 2 and out[False].curvature_iterations == 0
 
 
 def test_a_small_experiment_end_to_end_and_resumed(tmp_path):

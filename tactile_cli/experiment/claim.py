@@ -103,7 +103,8 @@ def _mode_figures(scores: list[ModeScore], force_target_n: float) -> dict:
             "mean_force_n": mean([s.mean_force_n for s in scores]),
             "force_mse_n2": mean([s.force_mse_n2 for s in scores]),
             "iterations": mean([s.iterations for s in scores]),
-            "turn_per_iteration_deg": mean([s.turn_per_iteration_deg for s in scores])}
+            "turn_per_iteration_deg": mean([s.turn_per_iteration_deg for s in scores]),
+            "curvature_iterations": mean([s.curvature_iterations for s in scores])}
 
 
 def _comparison(with_scores: dict[int, ModeScore], without_scores: dict[int, ModeScore], f_d: float) -> dict:
@@ -118,9 +119,13 @@ def _comparison(with_scores: dict[int, ModeScore], without_scores: dict[int, Mod
             "ratio": ratio, "ratio_ci95": ratio_ci(pairs), "pairs": len(pairs)}
 
 
-def verdict(ratio: float, ci) -> str:
-    """One line: what the paired ratio says about the claim."""
+def verdict(ratio: float, ci, comparison: dict | None = None) -> str:
+    """One line: what the paired ratio says about the claim (nothing when the runs with
+    curvatures never used one: then both modes ran the same steps)."""
     lo, hi = PAPER_RATIOS
+    if comparison is not None and comparison["with"].get("runs") and not comparison["with"]["curvature_iterations"]:
+        return ("no comparison: the runs with curvatures never used one (their scored segments ended before "
+                "stage 2)")
     if ci is None or not math.isfinite(ratio):
         return "too few runs for an interval"
     where = (f"{ratio:.2f} [{ci[0]:.2f}, {ci[1]:.2f}]; Table I: {lo:.2f}-{hi:.2f}")
@@ -160,7 +165,7 @@ def per_object(design: Design, first: dict, matched, obj: str, name: str, f_d: f
         orders[order] = _comparison({s: v[True] for s, v in both.items() if True in v},
                                     {s: v[False] for s, v in both.items() if False in v}, f_d)
     row = {"object": name, "plant": design.plant, "seeds": design.seeds, "paired": paired, "orders": orders,
-           "verdict": verdict(paired["ratio"], paired["ratio_ci95"])}
+           "verdict": verdict(paired["ratio"], paired["ratio_ci95"], paired)}
     if matched is not None:
         fast_with, dgamma, scores = matched
         fast = {s: v[fast_with] for s, v in scores.items() if fast_with in v}
@@ -168,7 +173,7 @@ def per_object(design: Design, first: dict, matched, obj: str, name: str, f_d: f
         comp = _comparison(fast if fast_with else slow, slow if fast_with else fast, f_d)
         comp.update(scaled_mode="with" if fast_with else "without", dgamma_deg=dgamma)
         row["matched"] = comp
-        row["matched_verdict"] = verdict(comp["ratio"], comp["ratio_ci95"])
+        row["matched_verdict"] = verdict(comp["ratio"], comp["ratio_ci95"], comp)
     return row
 
 

@@ -43,6 +43,8 @@ def _figures(rows: list[dict]) -> list[tuple[str, list[str]]]:
     add("true turn per iteration with / without [deg]",
         lambda r: _pair(_get(paired(r), "with", "turn_per_iteration_deg"),
                         _get(paired(r), "without", "turn_per_iteration_deg"), ".3f"))
+    add("iterations with a local curvature in use (with)",
+        lambda r: fmt(_get(paired(r), "with", "curvature_iterations"), ".0f"))
     add("seed pairs", lambda r: str(paired(r)["pairs"]))
     add("matched speed: mode slowed, its dgamma [deg]",
         lambda r: f"{r['matched']['scaled_mode']}, {r['matched']['dgamma_deg']:.3f}" if "matched" in r else "-")
