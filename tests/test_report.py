@@ -295,3 +295,14 @@ def test_aggregate_keeps_object_order():
     assert [(r["object"], r["use_curvatures"]) for r in rows] == [("b", True), ("b", False), ("a", False)]
     assert rows[0]["force_variance_ratio"] == pytest.approx(0.25) and rows[2]["force_variance_ratio"] is None
     assert rows[1]["compute_ms_per_iteration"] is None
+
+
+def test_a_recording_whose_curvatures_were_never_used_is_said(tmp_path):
+    out = tmp_path / "short.mcap"
+    made = invoke("simulate", "--plant", "ideal", "--object", "circle", "--protocol", "+1c", "--max-iterations", "3",
+                  "-q", "-o", out)
+    assert made.exit_code == 0 and "yes, unused" in made.stdout
+    result = invoke("report", out)
+    assert result.exit_code == 0
+    assert "its segments with curvatures never used one" in result.stderr
+    assert "never used" not in invoke("report", SAMPLES / "circle.mcap").stderr

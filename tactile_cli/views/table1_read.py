@@ -41,6 +41,7 @@ class ModeSummary:
     sim_ms_per_iteration: float
     compute_ms_per_iteration: float
     parameters: dict = field(default_factory=dict, compare=False)
+    curvature_iterations: int | None = None  # steps that used a local curvature (None: not recorded)
 
 
 class _Moments:
@@ -89,6 +90,7 @@ def summarize_streams(path, metadata, measurements: Iterable, steps: Iterable, t
     params = run_parameters(info.run)
     force = {True: _Moments(), False: _Moments()}
     count, sim, compute = {True: 0, False: 0}, {True: 0.0, False: 0.0}, {True: _Moments(), False: _Moments()}
+    used = {True: 0, False: 0}
     timing = iter(timing)
     t_next = next(timing, None)
     prev = None
@@ -100,6 +102,7 @@ def summarize_streams(path, metadata, measurements: Iterable, steps: Iterable, t
             sim[bool(prev.use_curvatures)] += last_dt
         prev = s
         count[mode] += 1
+        used[mode] += s.stage == 1
         if math.isfinite(s.d_m):
             force[mode].add(s.force_n)
         while t_next is not None and t_next.stamp_ns < s.stamp_ns:
@@ -110,7 +113,7 @@ def summarize_streams(path, metadata, measurements: Iterable, steps: Iterable, t
         return (_frames_summary(path, name, info, measurements, params),)
     sim[bool(prev.use_curvatures)] += last_dt
     return tuple(ModeSummary(str(path), name, mode, force[mode].value, force[mode].var, count[mode],
-                             sim[mode] / count[mode] * 1e-6, compute[mode].value * 1e3, params)
+                             sim[mode] / count[mode] * 1e-6, compute[mode].value * 1e3, params, used[mode])
                  for mode in (True, False) if count[mode])
 
 
@@ -221,6 +224,9 @@ def stream_summaries(paths: Iterable, on_warning: Callable[[str], None], plots_d
         if not has_steps:
             on_warning(f"{f}: no /manipulation/step (not made by simulate): force statistics from the "
                        "tactile frames, mode null")
+        if any(m.use_curvatures and m.curvature_iterations == 0 for m in summaries):
+            on_warning(f"{f}: its segments with curvatures never used one (they ended before stage 2): its steps "
+                       "there count as 'with curvatures' all the same")
         out.extend(summaries)
         if plots_dir is not None:
             stem, i = f.stem, 1
