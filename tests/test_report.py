@@ -299,7 +299,7 @@ def test_aggregate_keeps_object_order():
 
 def test_a_recording_whose_curvatures_were_never_used_is_said(tmp_path):
     out = tmp_path / "short.mcap"
-    made = invoke("simulate", "--plant", "ideal", "--object", "circle", "--protocol", "+1c", "--max-iterations", "3",
+    made = invoke("simulate", "--plant", "ideal", "--object", "circle", "--protocol", "+0.2c",
                   "-q", "-o", out)
     assert made.exit_code == 0 and "yes, unused" in made.stdout
     result = invoke("report", out)
