@@ -57,6 +57,14 @@ class ParamSpec:
         return value / self.factor
 
 
+def as_given(specs: tuple[ParamSpec, ...], key: str, value: Any) -> str:
+    """``value`` (SI) of the parameter ``key`` as users give it, in its paper unit (for messages)."""
+    spec = next((s for s in specs if s.key == key), None)
+    if spec is None or spec.kind != "float" or spec.factor in (None, 1) or not isinstance(value, (int, float)):
+        return repr(value)
+    return f"{spec.to_paper(value):g} {spec.unit}".rstrip()
+
+
 def apply_specs(base, specs: tuple[ParamSpec, ...], values: dict[str, Any]):
     """``base`` (a frozen dataclass) with ``values`` (paper units, keys of ``specs``) applied.
 
@@ -165,7 +173,8 @@ class ControllerParams:
         for name, label in positive:
             value = getattr(self, name)
             if not isinstance(value, (int, float)) or not math.isfinite(value) or value <= 0:
-                raise ParameterError(key(name, name), f"{name} ({label}) must be a finite number > 0, got {value!r}")
+                raise ParameterError(key(name, name), f"{name} ({label}) must be a finite number > 0, got "
+                                                      f"{as_given(CONTROLLER_SPECS, key(name, name), value)}")
         stiff = self.joint_stiffness_nm_per_rad
         if len(stiff) != 2 or not all(isinstance(v, (int, float)) and v > 0 for v in stiff):
             raise ParameterError("joint_stiffness_nm_per_rad",

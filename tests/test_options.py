@@ -112,3 +112,18 @@ def test_a_value_out_of_range_names_where_it_came_from(tmp_path, text, cli, expe
     assert result.exit_code == 2
     assert result.output.strip().startswith("Error: " + expected.format(path=path)), result.output
     assert not (tmp_path / "x.mcap").exists()
+
+
+@pytest.mark.parametrize("args, expected", [
+    (["--roller-radius-mm", "-5"], "got -5 mm"),
+    (["--config", "{toml}"], "[plant] accel_deg_s2: accel_deg_s2 must be a finite number > 0, got -1 deg/s^2"),
+])
+def test_a_value_out_of_range_is_quoted_in_the_unit_it_was_given_in(tmp_path, args, expected):
+    from click.testing import CliRunner
+
+    from tactile_cli.cli import cli as command
+
+    path = toml(tmp_path, "[plant]\naccel_deg_s2 = -1\n")
+    result = CliRunner().invoke(command, ["simulate", "--quiet", *[a.format(toml=path) for a in args],
+                                          "-o", str(tmp_path / "x.mcap")])
+    assert result.exit_code == 2 and expected in result.output, result.output

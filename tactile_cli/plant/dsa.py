@@ -33,7 +33,7 @@ from scipy.special import ndtr
 
 from ..errors import ParameterError
 from ..pad import CELLS_X, CELLS_Y, MAX_COUNT, PadLayout
-from ..params import ParamSpec
+from ..params import ParamSpec, as_given
 from .sensor import RowEdges, quantise, row_loads_pair
 
 
@@ -71,7 +71,7 @@ class DSAModel:
                           ("hysteresis_width_kpa", "hysteresis_width_pa")):
             v = getattr(self, name)
             if not (math.isfinite(v) and v > 0):
-                raise bad(key, f"{key} must be a finite number > 0, got {v!r}")
+                raise bad(key, f"{key} must be a finite number > 0, got {as_given(DSA_SPECS, key, v)}")
         for key, name in (("frame_integration_ms", "frame_integration_s"), ("dead_zone_kpa", "dead_zone_pa"),
                           ("gain_mismatch", "gain_mismatch"), ("offset_max_counts", "offset_max_counts"),
                           ("noise_counts", "noise_counts"), ("response_slow_s", "response_slow_s"),
@@ -79,7 +79,7 @@ class DSAModel:
                           ("response_scale", "response_scale")):
             v = getattr(self, name)
             if not (math.isfinite(v) and v >= 0):
-                raise bad(key, f"{key} must be >= 0, got {v!r}")
+                raise bad(key, f"{key} must be >= 0, got {as_given(DSA_SPECS, key, v)}")
         for key, name in (("offset_drift_counts_per_c", "offset_drift_counts_per_c"),
                           ("temperature_c", "temperature_c"),
                           ("temperature_rate_c_per_min", "temperature_rate_c_per_s")):

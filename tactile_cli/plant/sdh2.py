@@ -12,7 +12,7 @@ import math
 from dataclasses import dataclass
 
 from ..errors import ParameterError
-from ..params import ParamSpec
+from ..params import ParamSpec, as_given
 from .params import MAX_DT_S, MAX_PERIOD_S, MAX_SOLVER_ITERATIONS, MIN_DT_S
 from .servo import PROFILES
 
@@ -82,7 +82,7 @@ class SDH2Params:
                           ("pad_hysteresis_width", "pad_hysteresis_width")):
             v = getattr(self, name)
             if not (math.isfinite(v) and v > 0):
-                raise bad(key, f"{key} must be a finite number > 0, got {v!r}")
+                raise bad(key, f"{key} must be a finite number > 0, got {as_given(SDH2_SPECS, key, v)}")
         if self.velocity_profile not in PROFILES:
             raise bad("velocity_profile", f"velocity_profile must be one of {', '.join(PROFILES)}")
         for key, name in (("deadband_deg", "deadband_rad"), ("command_resolution_deg", "command_resolution_rad"),
@@ -90,7 +90,7 @@ class SDH2Params:
                           ("pad_damping_ns_per_mm", "pad_damping_ns_per_m")):
             v = getattr(self, name)
             if not (math.isfinite(v) and v >= 0):
-                raise bad(key, f"{key} must be >= 0, got {v!r}")
+                raise bad(key, f"{key} must be >= 0, got {as_given(SDH2_SPECS, key, v)}")
         if not 0 <= self.pad_hysteresis < 1:
             raise bad("pad_hysteresis", "pad_hysteresis must be in [0, 1)")
         for key in ("joint_stiffness_nm_per_rad", "torque_limit_nm", "link_mass_kg"):
