@@ -141,7 +141,7 @@ class RunConfig:
             raise ParameterError("sensor.frame_period_ms", f"the tactile frame period must be at least one physics "
                                                            f"step ({dt * 1e3:g} ms), got {period * 1e3!r} ms")
         if isinstance(self.seed, bool) or not isinstance(self.seed, int) or not 0 <= self.seed < 2 ** 63:
-            raise ParameterError("seed", f"seed must be an integer >= 0, got {self.seed!r}")
+            raise ParameterError("seed", f"seed must be an integer 0 ... 2**63 - 1, got {self.seed!r}")
         limit = self.max_iterations_per_segment
         if isinstance(limit, bool) or not isinstance(limit, int) or limit < 1:
             raise ParameterError("max_iterations", f"max_iterations must be an integer >= 1, got {limit!r}")

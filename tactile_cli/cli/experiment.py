@@ -63,6 +63,9 @@ def claim(objects, seeds, plant, output, workers, scheduler, style, quiet):
     if workers is not None and scheduler is not None:
         raise UsageFailure("--workers and --scheduler exclude each other (the cluster has its own workers)")
     names = tuple(o.strip() for o in objects.split(",") if o.strip())
+    if not names:
+        raise UsageFailure("--objects: no object named: give circle, ellipse, rounded-rectangle or JSON files, "
+                           "comma-separated")
     out = checked_folder(output or f"claim-{plant}", "--output")
     failed: list = []
     with StopSignals(raise_interrupt=True) as signals:
