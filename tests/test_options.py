@@ -127,3 +127,25 @@ def test_a_value_out_of_range_is_quoted_in_the_unit_it_was_given_in(tmp_path, ar
     result = CliRunner().invoke(command, ["simulate", "--quiet", *[a.format(toml=path) for a in args],
                                           "-o", str(tmp_path / "x.mcap")])
     assert result.exit_code == 2 and expected in result.output, result.output
+
+
+def test_a_plant_table_for_the_other_profile_is_refused(tmp_path):
+    from click.testing import CliRunner
+
+    from tactile_cli.cli import cli as command
+
+    path = toml(tmp_path, '[plant]\nprofile = "ideal"\nfriction = 0.5\n')
+    result = CliRunner().invoke(command, ["simulate", "--quiet", "--plant", "sdh2", "--config", str(path),
+                                          "-o", str(tmp_path / "x.mcap")])
+    assert result.exit_code == 2
+    assert f"--plant sdh2: {path} has [plant] / [sensor] values for the ideal profile" in result.output
+
+
+def test_help_gives_each_unit_once():
+    from click.testing import CliRunner
+
+    from tactile_cli.cli import cli as command
+
+    text = CliRunner().invoke(command, ["simulate", "--help"]).output
+    assert "[g] (default 30)" in text and "[g] [g]" not in " ".join(text.split())
+    assert "[mm] [mm]" not in " ".join(text.split())

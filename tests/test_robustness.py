@@ -406,3 +406,12 @@ def test_a_slipping_run_is_flagged_and_a_rolling_one_is_not(tmp_path):
     for line in good.stdout.splitlines()[2:]:  # every segment ends within 2 deg of the truth
         est, true = (float(v.rstrip("°")) for v in line.split()[6:8])
         assert abs(est - true) < 2.0 and not math.isnan(float(line.split()[8]))
+
+
+def test_a_recording_without_iterations_says_why_from_its_status(tmp_path):
+    out = tmp_path / "dropped.mcap"
+    made = invoke("simulate", "--plant", "ideal", "--mass-g", "1500", "-q", "-o", out)
+    assert made.exit_code == 1 and out.exists()
+    result = invoke("fit", out)
+    assert result.exit_code == 1
+    assert "found: no topics (its tactile.status: object dropped" in result.stderr

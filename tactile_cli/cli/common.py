@@ -97,7 +97,8 @@ def spec_options(specs):
 
     def decorate(func):
         for spec in reversed(specs):
-            unit = f" [{spec.unit}]" if spec.unit and spec.kind != "str" else ""
+            shown = spec.unit and spec.kind != "str" and f"[{spec.unit}]" not in spec.help  # not twice
+            unit = f" [{spec.unit}]" if shown else ""
             text = (spec.help + unit) if spec.help else spec.key
             if spec.kind == "bool":
                 opt = click.option(f"--{spec.key.replace('_', '-')}/--no-{spec.key.replace('_', '-')}", spec.key,
@@ -128,6 +129,13 @@ def configured_run(config_file: str | None, cli_values: dict):
     from ..options import run_config
 
     values = config_values(config_file, cli_values)
+    if config_file:
+        from_file = load_toml(config_file)
+        chosen, written = cli_values.get("plant"), from_file.get("plant")
+        if chosen is not None and written is not None and chosen != written and any(
+                k.startswith(("plant.", "sensor.")) for k in from_file):
+            raise UsageFailure(f"--plant {chosen}: {config_file} has [plant] / [sensor] values for the {written} "
+                               "profile (drop one of the two)")
     try:
         return run_config(values)
     except ParameterError as exc:

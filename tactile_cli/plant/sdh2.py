@@ -64,7 +64,8 @@ class SDH2Params:
             return ParameterError(f"plant.{key}", text)
 
         if not (math.isfinite(self.dt_s) and MIN_DT_S <= self.dt_s <= MAX_DT_S):
-            raise bad("dt_ms", f"plant dt must be {MIN_DT_S * 1e3:g} ... {MAX_DT_S * 1e3:g} ms, got {self.dt_s * 1e3!r} ms")
+            raise bad("dt_ms", f"plant dt must be {MIN_DT_S * 1e3:g} ... {MAX_DT_S * 1e3:g} ms, "
+                               f"got {self.dt_s * 1e3!r} ms")
         for key, name in (("period_ms", "period_s"), ("restart_delay_ms", "restart_delay_s")):
             steps = getattr(self, name) / self.dt_s
             if not (math.isfinite(steps) and abs(steps - round(steps)) < 1e-9):

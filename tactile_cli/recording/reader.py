@@ -194,7 +194,10 @@ class RecordingStream:
                                      str(self.path), field)
             return given
         if not found:
-            raise MissingTopicError(f"{self.path}: no {msgtype} topic{self._hint()}; found: {listing}", str(self.path),
+            status = self.metadata.get(META_STATUS) or {}
+            why = f" (its {META_STATUS}: {status['reason']})" if status.get("reason") not in (None, "complete") else ""
+            raise MissingTopicError(f"{self.path}: no {msgtype} topic{self._hint()}; found: {listing}{why}",
+                                    str(self.path),
                                     msgtype)
         if len(found) > 1:
             names = ", ".join(f"{t.name} ({t.count if t.count is not None else '?'} messages)" for t in found)
