@@ -286,3 +286,17 @@ def test_stopping_early_ends_the_workers(tmp_path):
     assert not multiprocessing.active_children()
     done, todo = execute.plan(runs, tmp_path)
     assert first.name in {r.name for r in done} and len(todo) >= 3
+
+
+def test_values_that_name_the_same_run_are_blamed_not_the_object():
+    grid = grid_lib.make_grid(objects=["circle"], values={"lambda_mm_per_n": None},
+                              data={"parameters": {"lambda_mm_per_n": [0.25, 0.25000000000001]}})
+    with pytest.raises(GridError, match=r"parameter lambda_mm_per_n: values 0.25 and 0.25000000000001 give the "
+                                        r"same run name"):
+        grid_lib.expand(grid)
+
+
+def test_two_spellings_of_one_protocol_or_size_are_a_repeated_value():
+    for key, values in (("protocol", ["+2c,0", "2c, 0"]), ("size", ["30x42", "30.0 X 42"])):
+        with pytest.raises(GridError, match=f"parameter {key}: a value is repeated .* are the same"):
+            grid_lib.make_grid(objects=["ellipse"], data={"parameters": {key: values}})

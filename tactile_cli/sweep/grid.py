@@ -264,8 +264,14 @@ def expand(grid: Grid) -> list[Run]:
             for seed in grid.seeds:
                 name = run_name(config.spec.name, cell, seed)
                 if name in seen:
-                    raise GridError(f"objects {seen[name]!r} and {obj!r} give the same run name {name!r}; "
-                                    "rename one of the files", "objects")
-                seen[name] = obj
+                    other_obj, other_cell = seen[name]
+                    if other_obj != obj:
+                        raise GridError(f"objects {other_obj!r} and {obj!r} give the same run name {name!r}; "
+                                        "rename one of the files", "objects")
+                    differ = [k for (k, a), (_, b) in zip(other_cell, cell) if a != b]
+                    raise GridError(f"parameter {differ[0]}: values {dict(other_cell)[differ[0]]!r} and "
+                                    f"{dict(cell)[differ[0]]!r} give the same run name {name!r} (they differ "
+                                    "beyond the 12 digits names keep)", differ[0])
+                seen[name] = (obj, cell)
                 runs.append(Run(name, obj, label, cell, seed, replace(config, seed=seed)))
     return runs
