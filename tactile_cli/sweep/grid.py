@@ -25,7 +25,7 @@ from collections.abc import Iterable
 from dataclasses import dataclass, replace
 from typing import Any
 
-from ..errors import GridError, ParameterError
+from ..errors import GridError, ObjectFileError, ParameterError
 from ..config import parse_protocol
 from ..objects import BUILTIN, parse_size
 from ..options import SPECS, normalise, run_config
@@ -259,6 +259,8 @@ def expand(grid: Grid) -> list[Run]:
                 config = run_config({"object": obj, **dict(cell)})
             except ParameterError as exc:
                 where = ", ".join([obj, *(f"{k}={text(v)}" for k, v in cell)])
+                if isinstance(exc, ObjectFileError):  # bad data in the file, as simulate says it (exit 1)
+                    raise ObjectFileError(exc.field, f"grid cell {where}: {exc}", exc.path) from None
                 raise GridError(f"grid cell {where}: {exc}", exc.field) from None
             label = cell_label(config.spec.name, [(k, v) for k, v in cell if k in varying])
             for seed in grid.seeds:
