@@ -19,7 +19,10 @@ Pairing joint states with tactile frames into :class:`~tactile_cli.records.Measu
   periods), each frame is used by one sample only (the nearest; the earlier on a tie), and
   the frame's stamp becomes ``tactile_stamp_ns``. Joint samples left without a frame are
   dropped and counted in a warning. At a driver's 5 Hz joint states and 30 frames/s this
-  uses the frame nearest each joint reading.
+  uses the frame nearest each joint reading. With ``stamps = "log"`` the log times stand
+  for the header stamps (stamps from two clocks), and a topic whose publisher never stamps
+  (header stamps of 0) is read by its log times
+  (:class:`~tactile_cli.recording.samples.ZeroStamps`).
 
 Joint samples are merged by name from the JointState messages
 (:class:`~tactile_cli.recording.samples.JointMerger`). Everything streams: memory does not

@@ -409,7 +409,7 @@ class PadReader:
         cx, cy = DISTAL_CELLS
         for mid in self.pads:
             m = by_id.get(mid)
-            if m is None:  # dropped and counted; an error if no frame has the pads (:meth:`check`)
+            if m is None:  # dropped and counted; an error if no frame has the pads (:meth:`problems`)
                 self.missing += 1
                 self.last_ids = tuple(sorted(by_id))
                 return None
