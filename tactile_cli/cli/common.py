@@ -116,32 +116,27 @@ SHARED_RUN_SPECS = tuple(s for s in RUN_SPECS if s.key not in ("object", "seed")
 run_options = spec_options(SHARED_RUN_SPECS)
 
 
-def config_values(config_file: str | None, cli_values: dict) -> dict:
-    """A config file's options (if any) with the command line's on top."""
-    if config_file is not None and not config_file:
-        raise UsageFailure("--config: the file name is empty")
-    return merge(load_toml(config_file) if config_file else {}, cli_values)
-
-
 def configured_run(config_file: str | None, cli_values: dict):
-    """The RunConfig of a config file and the command line; a bad value that came from the
-    file is a ConfigError naming the file (the command line's name their option)."""
+    """The RunConfig of a config file's options (if any) with the command line's on top; a
+    bad value that came from the file is a ConfigError naming the file (the command line's
+    name their option)."""
     from ..options import run_config
 
-    values = config_values(config_file, cli_values)
-    if config_file:
-        from_file = load_toml(config_file)
-        chosen, written = cli_values.get("plant"), from_file.get("plant")
-        if chosen is not None and written is not None and chosen != written and any(
-                k.startswith(("plant.", "sensor.")) for k in from_file):
-            raise UsageFailure(f"--plant {chosen}: {config_file} has [plant] / [sensor] values for the {written} "
-                               "profile (drop one of the two)")
+    if config_file is not None and not config_file:
+        raise UsageFailure("--config: the file name is empty")
+    from_file = load_toml(config_file) if config_file else {}
+    values = merge(from_file, cli_values)
+    chosen, written = cli_values.get("plant"), from_file.get("plant")
+    if chosen is not None and written is not None and chosen != written and any(
+            k.startswith(("plant.", "sensor.")) for k in from_file):
+        raise UsageFailure(f"--plant {chosen}: {config_file} has [plant] / [sensor] values for the {written} "
+                           "profile (drop one of the two)")
     try:
         return run_config(values)
     except ParameterError as exc:
         # a table's key comes from the file (a derived one, like [plant] motion_time_ms, too)
-        from_file = config_file and ("." in exc.field or (cli_values.get(exc.field) is None and exc.field in values))
-        if from_file and not isinstance(exc, ObjectFileError):
+        in_file = config_file and ("." in exc.field or (cli_values.get(exc.field) is None and exc.field in from_file))
+        if in_file and not isinstance(exc, ObjectFileError):
             key = flag_of(exc.field) if "." in exc.field else exc.field  # as written in the file
             raise ConfigError(config_file, key, str(exc)) from None
         raise
@@ -209,8 +204,9 @@ class StopSignals:
     The first one sets :meth:`is_set` (and, with ``raise_interrupt``, raises
     KeyboardInterrupt where the main thread is) and restores the previous handlers (a
     second one acts at once: inside a command, whose :func:`handle_errors` holds a context
-    with ``raise_interrupt``, as a KeyboardInterrupt where it lands); :attr:`signum` is the signal received, :attr:`exit_code` 128 + it. Outside the
-    main thread it does nothing (the default handlers stay).
+    with ``raise_interrupt``, as a KeyboardInterrupt where it lands); :attr:`signum` is the
+    signal received, :attr:`exit_code` 128 + it. Outside the main thread it does nothing
+    (the default handlers stay).
     """
 
     def __init__(self, raise_interrupt: bool = False):
