@@ -87,21 +87,10 @@ def _normalise(key: str, value):
         raise GridError(f"parameter {key}: {exc}", key) from None
 
 
-def _canonical_protocol(text: str) -> str:
-    """One spelling of a protocol: ``"2c, 0"``, ``"+2.0c,+0"`` -> ``"+2c,0"``."""
-    return ",".join(("0" if s.gamma_rad == 0 else f"{math.degrees(s.gamma_rad):+g}") + ("c" if s.use_curvatures else "")
-                    for s in parse_protocol(text))
-
-
-def _canonical_size(text: str) -> str:
-    """One spelling of a size in mm: ``"30X42"``, ``"30.0 x 42"`` -> ``"30x42"``; ``"30x30"`` -> ``"30"``."""
-    w, h = (1e3 * v for v in parse_size(text))
-    return f"{w:g}" if w == h else f"{w:g}x{h:g}"
-
-
-#: the string parameters with several spellings of one value: a grid must not hold the same
-#: run twice under two names (the values keep the user's spelling, which names the runs)
-_CANONICAL = {"protocol": _canonical_protocol, "size": _canonical_size}
+#: the string parameters with several spellings of one value, and what each spelling is (the
+#: parsed value): a grid must not hold the same run twice under two names (the values keep the
+#: user's spelling, which names the runs)
+_CANONICAL = {"protocol": parse_protocol, "size": parse_size}
 
 
 def _same(key: str, value):
