@@ -34,7 +34,7 @@ class ParamSpec:
     ``value <= high``, ``value < below``; for a ``"pair"``, on each of its two numbers.
     ``finite`` (floats and pairs): infinity is refused (NaN always is). An ``"int"`` must
     be an integer (not a bool). ``label`` is how messages name the parameter (default: the
-    key).
+    key). ``optional``: None is a value (not given: its owner decides what it stands for).
     """
 
     key: str
@@ -51,8 +51,11 @@ class ParamSpec:
     below: float | None = None
     finite: bool = True
     label: str = ""
+    optional: bool = False
 
     def to_si(self, value: Any) -> Any:
+        if value is None and self.optional:
+            return None
         if self.kind == "pair":
             return tuple(float(v) * self.factor for v in value)
         if self.kind == "int":
@@ -62,6 +65,8 @@ class ParamSpec:
         return float(value) * self.factor
 
     def to_paper(self, value: Any) -> Any:
+        if value is None and self.optional:
+            return None
         if self.kind == "pair":
             return tuple(v / self.factor for v in value)
         if self.factor in (None, 1):
@@ -71,6 +76,8 @@ class ParamSpec:
     # --- bounds --------------------------------------------------------------------------
     def accepts(self, value: Any) -> bool:
         """Whether ``value`` (SI) is of the spec's kind and within its bounds."""
+        if value is None and self.optional:
+            return True
         if self.choices:
             return isinstance(value, str) and value in self.choices
         if self.kind == "int":

@@ -1,0 +1,480 @@
+"""The ``pad`` curvature estimate: the normal's rate of turn per rolled arc, with a model of what the pads do.
+
+The rolling estimate (:mod:`tactile_cli.estimation.rolling`: ``kappa = sign d(psi - gamma)/ds``)
+reads the contact's pad coordinate s from the raw texel barycenter. A slow pad with creep
+reports where the contact was a while ago, and a few texel rows above a dead zone pull the
+barycenter towards their centres: on the ``sdh2`` twin the raw s moves by about 0.7 of the true
+motion and trails it, which tilts ``d phi / ds`` by tens of percent. This estimate
+
+1. undoes the pads' response and static map (:mod:`tactile_cli.estimation.padresponse`, hand
+   calibration :class:`~tactile_cli.estimation.calibration.HandCalibration`): the row loads at
+   the joints' stamp, their barycenter, the contact coordinate and the true normal force;
+2. compensates the joints' compliance with that force (the calibration's joint stiffness);
+3. integrates the orientation from the rolling contacts with the corrected s and forms the
+   pad normal's angle relative to the object, ``phi = psi - gamma``;
+4. fits ``d phi / ds``:
+
+   * online (:func:`pad_update`, :func:`pad_estimates`, the controller; causal): the slope over
+     the last ``window`` iterations of the current contact, s and phi each averaged over the
+     last :data:`SMOOTH` readings (the same filter on both: the slope keeps its meaning), the
+     response undone by the Kalman filter;
+   * offline (:func:`offline_curvatures`, ``tactile fit``; every frame, past and future): the
+     response undone by the RTS smoother, then at each iteration a local regression of phi on
+     s over every reading of the contact (a Gaussian kernel of half-width ``kernel_m`` in s:
+     the contact rolls over the same arc several times), with two nuisance terms, the
+     direction of rolling (what the pads' hysteresis and the rest of their lag leave: a shift
+     of s that flips with the motion) and a drift of phi in time (the orientation integrated
+     from increments drifts).
+
+Uncertainty (both): the slope's standard error from the residuals, inflated by
+``(1 + rho) / (1 - rho)`` for their lag-1 correlation rho (the errors of s are slow), and a stated
+systematic share :data:`SYSTEMATIC_REL` of the curvature (the per-row gains of a pad, which no
+hand calibration gives: 10 % per texel is about 4 % per row of six, a local scale error of s
+of that order); the 95 % interval is the curvature +- 1.96 of it.
+
+A contact gap (no contact on a pad, or readings further apart than the controller's
+``max_gap_s``) restarts everything here (:mod:`tactile_cli.controller.perception` says so).
+Pure functions of measurements and calibration; SI units.
+"""
+
+from __future__ import annotations
+
+import functools
+import math
+from dataclasses import dataclass
+
+import numpy as np
+
+from ..model.geometry import NAN2
+from ..model.hand import FINGER_SIGN, HandGeometry, _jacobian_at, contact_w_at, profile_point
+from ..model.pad import PadLayout
+from .calibration import HandCalibration
+from .circle import CircleFit
+from .padresponse import FilterState, RowModel, filter_start, filter_step, load_at, smooth_rows, static_map
+from .rolling import rolling_increment_floats
+
+#: readings averaged online (s and phi alike): the filter's estimate alternates with the two or
+#: three frames between readings
+SMOOTH = 3
+#: the stated systematic relative uncertainty of a curvature (see the module docstring)
+SYSTEMATIC_REL = 0.05
+#: a window rolls at least this far before its slope is a curvature (m)
+MIN_SPAN_M = 0.5e-3
+#: the offline kernel's points: those within this many half-widths (weights above 0.1 %)
+KERNEL_REACH = 3.7
+#: z of a two-sided 95 % interval
+Z95 = 1.959963984540054
+
+
+class PadModel:
+    """The constants of one hand calibration on one hand and pad layout (made once:
+    :func:`pad_model`): the response model (None when the pads report at once), the static
+    map, the joints' stiffness, the rows' pad coordinates."""
+
+    def __init__(self, calibration: HandCalibration, hand: HandGeometry, layout: PadLayout):
+        self.calibration, self.hand, self.layout = calibration, hand, layout
+        self.rows = None if calibration.response.instant else RowModel(calibration.response)
+        self.map = static_map(calibration.statics, layout)
+        self.stiffness = tuple(float(k) for k in calibration.joint_stiffness_nm_per_rad)
+        self.row_s = np.asarray(layout.row_s_m, dtype=float)
+        self.row_s2 = np.concatenate([self.row_s, self.row_s])
+        self.force_per_count = float(layout.force_per_count_n)
+
+    def readings(self, texels1, texels2) -> np.ndarray:
+        """Both pads' row loads (N), (26,): f1's 13 rows, then f2's."""
+        counts = np.add.reduce(np.concatenate((texels1, texels2)), axis=1, dtype=float)
+        counts *= self.force_per_count
+        return counts
+
+    def contacts(self, loads: np.ndarray) -> tuple[float, float, float, float]:
+        """(s1, f1, s2, f2) of both pads' row loads (26,): barycenter and static map; s nan
+        without load."""
+        w = np.maximum(loads, 0.0).reshape(2, 13)
+        (m1, m2), (t1, t2) = w.dot(self.row_s).tolist(), np.add.reduce(w, axis=1).tolist()
+        f1, s1 = self.map(t1, m1 / t1) if t1 > 0 else (0.0, math.nan)
+        f2, s2 = self.map(t2, m2 / t2) if t2 > 0 else (0.0, math.nan)
+        return s1, f1, s2, f2
+
+    def normal_angles(self, q, s1: float, f1: float, s2: float, f2: float):
+        """(link joints after the compliance compensation, world angles of both pad normals).
+
+        The links deflect by ``K^-1 J^T f`` with ``f = -F n`` (as
+        :func:`tactile_cli.model.hand.deflected_joints`, on floats)."""
+        hand = self.hand
+        k1, k2 = self.stiffness
+        out = list(q)
+        psi = []
+        for i, (s, f) in enumerate(((s1, f1), (s2, f2))):
+            local = profile_point(hand, s)
+            b, c = q[2 * i], q[2 * i + 1]
+            _, _, nx, ny = contact_w_at(hand, i, b, c, local)
+            (j00, j01), (j10, j11) = _jacobian_at(hand, i, b, c, local)
+            fx, fy = -f * nx, -f * ny
+            b += (j00 * fx + j10 * fy) / k1
+            c += (j01 * fx + j11 * fy) / k2
+            out[2 * i], out[2 * i + 1] = b, c
+            _, _, mx, my = contact_w_at(hand, i, b, c, local)
+            psi.append(math.atan2(my, mx))
+        return tuple(out), (psi[0], psi[1])
+
+
+@functools.lru_cache(maxsize=16)
+def pad_model(calibration: HandCalibration, hand: HandGeometry, layout: PadLayout) -> PadModel:
+    return PadModel(calibration, hand, layout)
+
+
+def _wrap(a: float) -> float:
+    return (a + math.pi) % (2 * math.pi) - math.pi
+
+
+# ------------------------------------------------------------------------------ online
+
+
+@dataclass(frozen=True)
+class PadState:
+    """The online estimate's memory (the controller keeps it in its state; never modified).
+
+    ``rows`` are the last (smoothed) readings ``(s1, s2, phi1, phi2)``, oldest first, relative
+    to the contact's first (``ref``); ``recent`` the last raw readings (for the smoothing);
+    ``sums`` per finger the window's running sums of x = s, y = phi and their products, with
+    those of consecutive readings (for the residuals' correlation), redone from ``rows``
+    every ``window`` readings (``since``)."""
+
+    filter: FilterState | None
+    frame_stamp_ns: int
+    q_link: tuple
+    s: tuple[float, float]
+    gamma_rad: float
+    psi0: tuple[float, float]
+    recent: tuple
+    ref: tuple
+    rows: tuple
+    sums: tuple
+    since: int
+    force_n: tuple[float, float]
+
+
+def _sums(rows, i: int) -> tuple:
+    """(Sx, Sy, Sxx, Sxy, Syy, Pxx, Pyy, Pxy, Pyx) of finger ``i``'s readings (P: of consecutive
+    ones, ``Pxy = sum x_t y_t-1``, ``Pyx = sum y_t x_t-1``)."""
+    xs = [r[i] for r in rows]
+    ys = [r[2 + i] for r in rows]
+    out = [sum(xs), sum(ys), sum(x * x for x in xs), sum(x * y for x, y in zip(xs, ys)), sum(y * y for y in ys),
+           0.0, 0.0, 0.0, 0.0]
+    for t in range(1, len(xs)):
+        out[5] += xs[t] * xs[t - 1]
+        out[6] += ys[t] * ys[t - 1]
+        out[7] += xs[t] * ys[t - 1]
+        out[8] += ys[t] * xs[t - 1]
+    return tuple(out)
+
+
+def _pushed(sums: tuple, i: int, new, last, old, after) -> tuple:
+    """The running sums of finger ``i`` with reading ``new`` appended after ``last`` (None: the
+    first) and ``old`` (with its successor ``after``) dropped (None: none dropped)."""
+    sx, sy, sxx, sxy, syy, pxx, pyy, pxy, pyx = sums
+    x, y = new[i], new[2 + i]
+    sx += x
+    sy += y
+    sxx += x * x
+    sxy += x * y
+    syy += y * y
+    if last is not None:
+        xp, yp = last[i], last[2 + i]
+        pxx += x * xp
+        pyy += y * yp
+        pxy += x * yp
+        pyx += y * xp
+    if old is not None:
+        xo, yo, xa, ya = old[i], old[2 + i], after[i], after[2 + i]
+        sx -= xo
+        sy -= yo
+        sxx -= xo * xo
+        sxy -= xo * yo
+        syy -= yo * yo
+        pxx -= xa * xo
+        pyy -= ya * yo
+        pxy -= xa * yo
+        pyx -= ya * xo
+    return sx, sy, sxx, sxy, syy, pxx, pyy, pxy, pyx
+
+
+def pad_update(model: PadModel, state: PadState | None, stamp_ns: int, frame_stamp_ns: int, joints,
+               texels1, texels2, window: int) -> PadState | None:
+    """The online memory after one measurement in contact (``state`` None: the contact's first).
+
+    Returns None when the corrected contact coordinate of a pad is not finite (no load left
+    after the filter): the caller restarts."""
+    t_joint = stamp_ns * 1e-9
+    loads = model.readings(texels1, texels2)
+    filt = None
+    if model.rows is not None:
+        t_frame = frame_stamp_ns * 1e-9
+        if state is None or state.filter is None:
+            filt = filter_start(model.rows, t_frame, loads)
+        elif frame_stamp_ns > state.frame_stamp_ns:
+            filt = filter_step(model.rows, state.filter, t_frame, loads)
+        else:  # the same frame again (joints read twice before a new frame)
+            filt = state.filter
+        loads = load_at(filt, t_joint)
+    s1, f1, s2, f2 = model.contacts(loads)
+    if not (math.isfinite(s1) and math.isfinite(s2)):
+        return None
+    q = tuple(np.asarray(joints, dtype=float).tolist())
+    ql, (psi1, psi2) = model.normal_angles(q, s1, f1, s2, f2)
+    if state is None:
+        gamma, psi0 = 0.0, (psi1, psi2)
+    else:
+        gamma = state.gamma_rad + rolling_increment_floats(model.hand, state.q_link, ql, state.s, (s1, s2))
+        psi0 = state.psi0
+    raw = (s1, s2, _wrap(psi1 - psi0[0]) - gamma, _wrap(psi2 - psi0[1]) - gamma)
+    recent = (raw,) if state is None else (*state.recent[-(SMOOTH - 1):], raw)
+    n_recent = len(recent)
+    smooth = tuple(sum(r[j] for r in recent) / n_recent for j in range(4))
+    ref = smooth if state is None else state.ref
+    row = (smooth[0] - ref[0], smooth[1] - ref[1], smooth[2] - ref[2], smooth[3] - ref[3])
+    if state is None:
+        rows, since = (row,), 1
+        sums = (_sums(rows, 0), _sums(rows, 1))
+    else:
+        old_rows = state.rows
+        drop = len(old_rows) >= window
+        rows = (*old_rows[1:], row) if drop else (*old_rows, row)
+        since = state.since + 1
+        if since >= window:  # redo the sums now and then: no rounding drift
+            sums, since = (_sums(rows, 0), _sums(rows, 1)), 0
+        else:
+            last = old_rows[-1]
+            old, after = (old_rows[0], old_rows[1] if len(old_rows) > 1 else row) if drop else (None, None)
+            sums = (_pushed(state.sums[0], 0, row, last, old, after), _pushed(state.sums[1], 1, row, last, old, after))
+    return PadState(filt, frame_stamp_ns, ql, (s1, s2), gamma, psi0, recent, ref, rows, sums, since, (f1, f2))
+
+
+def _window_fit(state: PadState, i: int, contact_o, normal_o) -> CircleFit:
+    """Finger ``i``'s slope over the window from the running sums."""
+    rows = state.rows
+    n = len(rows)
+    if n < 5:
+        return pad_failure("too few points", n)
+    xs = [r[i] for r in rows]
+    span = max(xs) - min(xs)
+    if span < MIN_SPAN_M:
+        return pad_failure(f"rolled span {span * 1e3:.2f} mm too short", n)
+    sx, sy, sxx, sxy, syy, pxx, pyy, pxy, pyx = state.sums[i]
+    mx, my = sx / n, sy / n
+    cxx = sxx - sx * mx
+    cxy = sxy - sx * my
+    cyy = syy - sy * my
+    if not cxx > 0:
+        return pad_failure(f"rolled span {span * 1e3:.2f} mm too short", n)
+    slope = cxy / cxx
+    rr = max(cyy - slope * cxy, 0.0)
+    first, last = rows[0], rows[-1]
+    x0, y0, x1, y1 = first[i], first[2 + i], last[i], last[2 + i]
+    m1 = n - 1
+    lag_xx = pxx - mx * (2.0 * sx - x0 - x1) + m1 * mx * mx
+    lag_yy = pyy - my * (2.0 * sy - y0 - y1) + m1 * my * my
+    lag_xy = pxy - my * (sx - x0) - mx * (sy - y1) + m1 * mx * my  # x_t with y_t-1
+    lag_yx = pyx - mx * (sy - y0) - my * (sx - x1) + m1 * mx * my  # y_t with x_t-1
+    lag = lag_yy - slope * (lag_xy + lag_yx) + slope * slope * lag_xx
+    rho = lag / rr if rr > 0 else 0.0
+    return rate_fit(i, n, span, slope, cxx, math.sqrt(rr / max(n - 2, 1)), rho, contact_o, normal_o)
+
+
+def rate_fit(finger: int, n: int, span: float, slope: float, sxx: float, sigma: float, rho: float, contact_o,
+             normal_o) -> CircleFit:
+    """The :class:`CircleFit` (method ``pad``) of a fitted slope d(phi)/ds: curvature
+    ``-sign * slope``, its standard deviation from the residuals (``sigma``, lag-1 correlation
+    ``rho``) and :data:`SYSTEMATIC_REL`."""
+    kappa = -FINGER_SIGN[finger] * slope
+    rho = min(max(rho, 0.0), 0.95)
+    var = sigma * sigma / sxx * (1.0 + rho) / (1.0 - rho)
+    std = math.sqrt(var + (SYSTEMATIC_REL * kappa) ** 2)
+    nx, ny = np.asarray(normal_o, dtype=float).tolist()
+    norm = math.hypot(nx, ny)
+    return CircleFit(True, "", "pad", kappa, np.array(contact_o, dtype=float), np.array((nx / norm, ny / norm)),
+                     sigma * span / 2, std, abs(kappa) * span, n)
+
+
+def pad_failure(reason: str, n: int) -> CircleFit:
+    return CircleFit(False, reason, "pad", math.nan, NAN2, NAN2, math.nan, math.nan, math.nan, n)
+
+
+def pad_estimates(state: PadState | None, contacts_o, normals_o) -> tuple[CircleFit, CircleFit]:
+    """Both fingers' online curvature over the state's window (f1, f2)."""
+    if state is None:
+        return pad_failure("no contact coordinate", 0), pad_failure("no contact coordinate", 0)
+    return _window_fit(state, 0, contacts_o[0], normals_o[0]), _window_fit(state, 1, contacts_o[1], normals_o[1])
+
+
+def interval(fit: CircleFit) -> tuple[float, float]:
+    """The 95 % interval (low, high) of a fit's curvature (nan when it has none)."""
+    k, sd = float(fit.curvature_per_m), float(fit.curvature_std_per_m)
+    if not (fit.ok and math.isfinite(k) and math.isfinite(sd)):
+        return math.nan, math.nan
+    return k - Z95 * sd, k + Z95 * sd
+
+
+# ------------------------------------------------------------------------------ offline
+
+
+@dataclass
+class OfflineInputs:
+    """What :func:`offline_curvatures` needs of a recording, gathered one iteration at a time
+    (:meth:`add`): per iteration its stamp, its frame's stamp, the joints, both pads' row
+    loads and its contact (-1: not usable, else the number of the contact it belongs to)."""
+
+    stamps_ns: list
+    frame_stamps_ns: list
+    joints: list
+    loads: list
+    contact: list
+    model: PadModel | None = None  # the hand calibration, hand and layout they were read with
+
+    @classmethod
+    def empty(cls) -> "OfflineInputs":
+        return cls([], [], [], [], [])
+
+    def add(self, model: PadModel, meas, contact: int) -> None:
+        self.model = model
+        self.stamps_ns.append(int(meas.stamp_ns))
+        self.frame_stamps_ns.append(int(meas.frame_stamp_ns))
+        self.joints.append(np.asarray(meas.joints_rad, dtype=float))
+        self.loads.append(model.readings(meas.texels1, meas.texels2))
+        self.contact.append(int(contact))
+
+
+@dataclass(frozen=True)
+class OfflineCurvatures:
+    """Per iteration and finger: curvature, its standard deviation, the points its fit used
+    and their span in s (m); nan / 0 where there is none, with the reason."""
+
+    kappa: np.ndarray  # (n, 2)
+    std: np.ndarray
+    points: np.ndarray
+    span: np.ndarray
+    reason: tuple  # (n,) of (str, str)
+
+    def fit(self, k: int, finger: int, contact_o, normal_o) -> CircleFit:
+        """The :class:`CircleFit` (method ``pad``) of iteration ``k``'s finger."""
+        kappa = float(self.kappa[k, finger])
+        n = int(self.points[k, finger])
+        if not math.isfinite(kappa):
+            return pad_failure(self.reason[k][finger] or "no fit", n)
+        nx, ny = np.asarray(normal_o, dtype=float).tolist()
+        norm = math.hypot(nx, ny)
+        span = float(self.span[k, finger])
+        return CircleFit(True, "", "pad", kappa, np.array(contact_o, dtype=float),
+                         np.array((nx / norm, ny / norm)), math.nan, float(self.std[k, finger]), abs(kappa) * span, n)
+
+
+def offline_curvatures(model: PadModel | None, inputs: OfflineInputs, kernel_m: float) -> OfflineCurvatures:
+    """The offline ``pad`` curvature of every iteration (see the module docstring)."""
+    n = len(inputs.stamps_ns)
+    if n == 0 or model is None:
+        return OfflineCurvatures(np.full((n, 2), math.nan), np.full((n, 2), math.nan), np.zeros((n, 2), dtype=int),
+                                 np.zeros((n, 2)), (("no contact", "no contact"),) * n)
+    contact = np.asarray(inputs.contact, dtype=int)
+    stamps = np.asarray(inputs.stamps_ns, dtype=np.int64)
+    frames = np.asarray(inputs.frame_stamps_ns, dtype=np.int64)
+    loads = np.asarray(inputs.loads, dtype=float).reshape(n, 26)
+    joints = np.asarray(inputs.joints, dtype=float).reshape(n, 4)
+    s = np.full((n, 2), math.nan)
+    phi = np.full((n, 2), math.nan)
+    kappa = np.full((n, 2), math.nan)
+    std = np.full((n, 2), math.nan)
+    points = np.zeros((n, 2), dtype=int)
+    span = np.zeros((n, 2))
+    reason = [("no contact", "no contact")] * n
+    for c in sorted(set(contact.tolist()) - {-1}):
+        idx = np.flatnonzero(contact == c)
+        at = _smoothed_loads(model, stamps[idx], frames[idx], loads[idx])
+        _contact_angles(model, at, joints[idx], idx, s, phi)
+    t = stamps * 1e-9
+    for c in sorted(set(contact.tolist()) - {-1}):
+        idx = np.flatnonzero((contact == c) & np.isfinite(s).all(axis=1) & np.isfinite(phi).all(axis=1))
+        for i in range(2):
+            _kernel_slopes(i, idx, s[:, i], phi[:, i], t, kernel_m, kappa[:, i], std[:, i], points[:, i], span[:, i])
+    for k in range(n):
+        if contact[k] >= 0 and not np.isfinite(kappa[k]).all():
+            reason[k] = tuple("too few points" if points[k, i] < 8 else "rolled span too short"
+                              if not math.isfinite(kappa[k, i]) else "" for i in range(2))
+    return OfflineCurvatures(kappa, std, points, span, tuple(reason))
+
+
+def _smoothed_loads(model: PadModel, stamps, frames, loads) -> np.ndarray:
+    """The row loads (m, 26) at the joints' stamps of one contact, from every frame of it."""
+    if model.rows is None:
+        return loads
+    first = np.r_[True, np.diff(frames) > 0]  # each frame once (a frame read twice is one reading)
+    return smooth_rows(model.rows, frames[first] * 1e-9, loads[first], np.maximum(stamps, frames[0]) * 1e-9)
+
+
+def _contact_angles(model: PadModel, at, joints, idx, s, phi) -> None:
+    """s and phi (in place, rows ``idx``) of one contact's readings."""
+    prev = None
+    gamma = 0.0
+    psi0 = None
+    for row, q_row, k in zip(at, joints, idx.tolist()):
+        s1, f1, s2, f2 = model.contacts(row)
+        if not (math.isfinite(s1) and math.isfinite(s2)):
+            continue
+        ql, psi = model.normal_angles(tuple(q_row.tolist()), s1, f1, s2, f2)
+        if prev is not None:
+            gamma += rolling_increment_floats(model.hand, prev[0], ql, prev[1], (s1, s2))
+        if psi0 is None:
+            psi0 = psi
+        prev = (ql, (s1, s2))
+        s[k] = (s1, s2)
+        phi[k] = (_wrap(psi[0] - psi0[0]) - gamma, _wrap(psi[1] - psi0[1]) - gamma)
+
+
+def _kernel_slopes(finger: int, idx, s, phi, t, h: float, kappa, std, points, span) -> None:
+    """The local regression of phi on s at every reading ``idx`` of one contact (in place)."""
+    if len(idx) < 8:
+        points[idx] = len(idx)
+        return
+    si, pi, ti = s[idx], phi[idx], t[idx]
+    ds = np.r_[0.0, np.diff(si)]
+    direction = np.sign(ds)
+    order = np.argsort(si, kind="stable")
+    sorted_s = si[order]
+    reach = KERNEL_REACH * h
+    lo = np.searchsorted(sorted_s, si - reach, side="left")
+    hi = np.searchsorted(sorted_s, si + reach, side="right")
+    sign = -FINGER_SIGN[finger]
+    for a, k in enumerate(idx.tolist()):
+        sel = np.sort(order[lo[a]:hi[a]])  # the kernel's points in time order
+        m = len(sel)
+        points[k] = m
+        if m < 8:
+            continue
+        x = si[sel] - si[a]
+        span[k] = float(x.max() - x.min())
+        if span[k] < MIN_SPAN_M:
+            continue
+        w = np.exp(-0.5 * (x / h) ** 2)
+        cols = np.stack((np.ones(m), x, ti[sel] - ti[a], direction[sel]))
+        wa = cols * w
+        normal = wa @ cols.T
+        rhs = wa @ pi[sel]
+        try:
+            inv = np.linalg.inv(normal)
+        except np.linalg.LinAlgError:
+            continue
+        if not np.isfinite(inv).all() or np.linalg.cond(normal) > 1e12:
+            inv = np.linalg.pinv(normal)
+        coef = inv @ rhs
+        r = pi[sel] - coef @ cols
+        dof = max(float(w.sum()) - 4.0, 1.0)
+        s2 = float((w * r * r).sum()) / dof
+        rr = float(r @ r)
+        rho = min(max(float(r[1:] @ r[:-1]) / rr, 0.0), 0.95) if rr > 0 else 0.0
+        var = max(float(inv[1, 1]) * s2, 0.0) * (1.0 + rho) / (1.0 - rho)
+        kappa[k] = sign * coef[1]
+        std[k] = math.sqrt(var + (SYSTEMATIC_REL * kappa[k]) ** 2)
+
+
+__all__ = ["MIN_SPAN_M", "OfflineCurvatures", "OfflineInputs", "PadModel", "PadState", "SMOOTH", "SYSTEMATIC_REL",
+           "Z95", "interval", "offline_curvatures", "pad_estimates", "pad_failure", "pad_model", "pad_update",
+           "rate_fit"]
