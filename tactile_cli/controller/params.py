@@ -14,6 +14,7 @@ from functools import cached_property
 
 from ..errors import ParameterError
 from ..specs import ParamSpec, apply_specs, check_fields
+from ..estimation.calibration import CALIBRATION_FIELDS, CALIBRATION_SPECS, UNCALIBRATED, HandCalibration, calibration_of
 from ..estimation.fits import FIT_METHODS, UsabilityRule
 
 ESTIMATORS = ("rolling", "paper")
@@ -43,11 +44,16 @@ class ControllerParams:
     estimator : str
         E1: ``"rolling"`` (rigid-body rolling kinematics from joints and tactile contact
         points, the default) or ``"paper"`` (Eq. 2 with its parentheses restored).
-    joint_stiffness_nm_per_rad : tuple of float
+    joint_stiffness_nm_per_rad : tuple of float or None
         Hand calibration: stiffness of the (proximal, distal) joints between encoder and
         link, used to estimate the deflected link angles for the rolling estimator and the
         object-frame mapping (:func:`tactile_cli.model.hand.deflected_joints`). ``inf`` disables
-        the compensation.
+        the compensation. None: the hand's nominal (a run resolves it from its plant; outside
+        one, :data:`~tactile_cli.estimation.calibration.UNCALIBRATED`'s).
+    pad_lag_slow_s ... pad_threshold_counts : float or None
+        Hand calibration of the pads (:mod:`tactile_cli.estimation.calibration`), used by the
+        ``pad`` estimate; None: the hand's nominal, as for the joints. :attr:`calibration`
+        is all of it as one value.
     roller_radius_m : float
         R of Eq. (2) (the fingertip radius the roller approximation assumes), m.
     line_direction : str
@@ -56,12 +62,23 @@ class ControllerParams:
         ``"absolute"``: E3 as written, ``theta_0 + gamma_{k+1}``, which assumes the contact
         line turns with the object; on rolling fingertips it does not, and the commanded
         turn then grows every iteration (see the README).
-    fit_method : str
-        Curvature estimate used in stage 2: ``"rolling"`` (rate of turn of the contact
+    fit_method : str or None
+        Curvature estimate used in stage 2: ``"pad"`` (the rolling estimate with the pads'
+        response and static map undone, :mod:`tactile_cli.estimation.padrolling`),
+        ``"rolling"`` (rate of turn of the contact
         normal per rolled arc length, :func:`tactile_cli.rolling.fit_normal_rate`),
         ``"tangent"`` (circle tangent to the pad at the
         current contact, one unknown), ``"geometric"`` (free regression, Hyper then
-        orthogonal refinement) or ``"hyper"`` (free algebraic fit only).
+        orthogonal refinement) or ``"hyper"`` (free algebraic fit only). None: the one that
+        measures best on the hand (a run resolves it from its plant: ``pad`` on ``sdh2``,
+        ``rolling`` on ``ideal``; outside one, :attr:`method` is ``rolling``).
+    pad_window : int
+        Readings the online ``pad`` estimate fits its slope over (the controller's).
+    pad_kernel_m : float
+        Half-width (m) of the offline ``pad`` estimate's kernel in the pad coordinate.
+    max_gap_s : float
+        Readings further apart than this (s) are a contact gap: the windows of mapped points
+        and normal angles and the ``pad`` estimate restart.
     contact_threshold_n : float
         A pad whose summed force is below this reports "no contact" (N).
     min_fit_radius_m, max_fit_radius_m : float
@@ -82,17 +99,29 @@ class ControllerParams:
     no_improvement_iterations: int = 20
     estimator: str = "rolling"
     roller_radius_m: float = 0.0627
-    joint_stiffness_nm_per_rad: tuple = (40.0, 8.0)
+    joint_stiffness_nm_per_rad: tuple | None = None
     line_direction: str = "incremental"
-    fit_method: str = "rolling"
+    fit_method: str | None = None
     contact_threshold_n: float = 0.2
     min_fit_radius_m: float = 0.002
     max_fit_radius_m: float = 0.25
     max_fit_rms_m: float = 0.5e-3
     max_curvature_rel_std: float = 0.5
+    pad_window: int = 60
+    pad_kernel_m: float = 0.7e-3
+    max_gap_s: float = 0.3
+    pad_lag_slow_s: float | None = None
+    pad_lag_fast_s: float | None = None
+    pad_creep_rate_per_s: float | None = None
+    pad_creep_time_s: float | None = None
+    pad_spread_m: float | None = None
+    pad_dead_zone_pa: float | None = None
+    pad_gain_counts_per_pa: float | None = None
+    pad_offset_counts: float | None = None
+    pad_threshold_counts: float | None = None
 
     def __post_init__(self) -> None:
-        check_fields(self, (*CONTROLLER_SPECS, _STIFFNESS_SPEC))
+        check_fields(self, CONTROLLER_SPECS)
         if self.min_fit_radius_m >= self.max_fit_radius_m:
             raise ParameterError("min_fit_radius_mm", "min_fit_radius_m must be smaller than max_fit_radius_m "
                                                       f"({self.max_fit_radius_m * 1e3:g} mm), got "
@@ -104,6 +133,39 @@ class ControllerParams:
         (the parameters are frozen)."""
         return UsabilityRule(self.min_fit_radius_m, self.max_fit_radius_m, self.max_fit_rms_m,
                              self.max_curvature_rel_std)
+
+    @property
+    def method(self) -> str:
+        """The curvature estimate of stage 2: :attr:`fit_method`, ``rolling`` when not set."""
+        return self.fit_method or "rolling"
+
+    @cached_property
+    def calibration(self) -> HandCalibration:
+        """The hand calibration (:class:`~tactile_cli.estimation.calibration.HandCalibration`);
+        a value not set is :data:`~tactile_cli.estimation.calibration.UNCALIBRATED`'s."""
+        return calibration_of({f: getattr(self, f) for f in CALIBRATION_FIELDS}, UNCALIBRATED)
+
+    @cached_property
+    def stiffness(self) -> tuple[float, float]:
+        """The joints' stiffness the compliance compensation uses (N m/rad)."""
+        return self.calibration.joint_stiffness_nm_per_rad
+
+    def unresolved(self) -> tuple[str, ...]:
+        """The fields left to the hand's nominal (None)."""
+        return tuple(f for f in (*CALIBRATION_FIELDS, "fit_method") if getattr(self, f) is None)
+
+    def resolved(self, calibration: HandCalibration, method: str) -> "ControllerParams":
+        """These parameters with every field left unset (None) taken from a hand's nominal
+        ``calibration`` and its best ``method``; the ones set stay."""
+        from dataclasses import replace as _replace
+
+        from ..estimation.calibration import calibration_values
+
+        nominal = calibration_values(calibration)
+        changes = {f: nominal[f] for f in CALIBRATION_FIELDS if getattr(self, f) is None}
+        if self.fit_method is None:
+            changes["fit_method"] = method
+        return _replace(self, **changes) if changes else self
 
     @classmethod
     def from_paper_units(cls, base: "ControllerParams | None" = None, **values) -> "ControllerParams":
@@ -145,7 +207,8 @@ CONTROLLER_SPECS = (
               "the SDH2 distal pad arc radius (public mesh, README \"The model\")", above=0,
               label="roller_radius_m (roller radius R)"),
     ParamSpec("fit_method", "fit_method", "str", None, "", "local-curvature estimate used in stage 2 (E8)",
-              "project choice (E8)", FIT_METHODS),
+              "project choice (E8): the one that measures best on the hand (pad on sdh2, rolling on ideal)",
+              FIT_METHODS, optional=True),
     ParamSpec("line_direction", "line_direction", "str", None, "", "target contact-line direction (E11)",
               "project choice (E11)", LINE_DIRECTIONS),
     ParamSpec("contact_threshold_n", "contact_threshold_n", "float", 1.0, "N",
@@ -160,8 +223,15 @@ CONTROLLER_SPECS = (
     ParamSpec("max_curvature_rel_std", "max_curvature_rel_std", "float", 1.0, "",
               "largest usable relative curvature uncertainty (E8)", "project choice", above=0,
               label="max_curvature_rel_std (maximum relative curvature uncertainty)"),
+    ParamSpec("pad_window", "pad_window", "int", 1, "iterations",
+              "readings the online pad-model curvature fits its slope over", "project choice (measured: 60 beats 30 "
+              "and 45 on the sdh2 twin)", low=5),
+    ParamSpec("pad_kernel_mm", "pad_kernel_m", "float", 1e-3, "mm",
+              "half-width of the offline pad-model curvature's kernel in the pad coordinate",
+              "project choice (a fifth of the texel pitch)", above=0, high=20),
+    ParamSpec("max_gap_s", "max_gap_s", "float", 1.0, "s", "readings further apart are a contact gap: the curvature "
+              "windows restart", "project choice (four iterations of the SDH2, one and a half of its driver's joint "
+              "states)", above=0),
+    *CALIBRATION_SPECS,
 )
-#: the hand calibration the controller is given (SI, no paper-unit key: not a command-line
-#: parameter); its bounds only
-_STIFFNESS_SPEC = ParamSpec("joint_stiffness_nm_per_rad", "joint_stiffness_nm_per_rad", "pair", 1.0, "N m/rad",
-                            above=0, finite=False)
+

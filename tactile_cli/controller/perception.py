@@ -16,11 +16,12 @@ Frames: W and O as in :mod:`tactile_cli.model.records`. SI units and radians thr
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 
 import numpy as np
 
 from ..estimation.mapping import map_contacts_floats
+from ..estimation.padrolling import PadState, pad_model, pad_update
 from ..estimation.rolling import normal_angle_o, rolling_increment_floats
 from ..estimation.window import push_window
 from ..model.geometry import sum2
@@ -61,10 +62,25 @@ class ControllerState:
     p1_o_before: Pair | None = None  # the one before it
     windows: tuple[np.ndarray, np.ndarray] = (np.zeros((0, 2)), np.zeros((0, 2)))
     normal_windows: tuple[np.ndarray, np.ndarray] = (np.zeros((0, 2)), np.zeros((0, 2)))  # rows (s, phi)
+    stamp_ns: int | None = None  # the previous usable measurement's stamp
+    contact: int = 0  # the current contact: a contact gap starts the next (the windows restart)
+    pad: PadState | None = None  # the online pad-model estimate's memory (fit method pad)
+    lost: bool = False  # a pad lost contact since the previous usable measurement
     segment: int = -1
     segment_iterations: int = 0  # iterations of the current segment so far
     best_abs_eps: float = math.inf
     since_best: int = 0
+
+
+#: the fields of :class:`ControllerState` that :func:`perceive` returns as its memory, in order
+MEMORY_FIELDS = ("k", "initial", "gamma_rad", "joints_rad", "s_m", "p1_o", "p1_o_before", "windows", "normal_windows",
+                 "stamp_ns", "contact", "pad", "lost")
+_EMPTY = np.zeros((0, 2))
+
+
+def contact_lost(state: ControllerState) -> ControllerState:
+    """``state`` after a measurement without contact on a pad: the next contact's windows start afresh."""
+    return state if state.lost else replace(state, lost=True)
 
 
 def gamma_paper(params: ControllerParams, q0, q, d_m: float) -> float:
@@ -95,20 +111,24 @@ class Observation:
     windows: tuple[np.ndarray, np.ndarray]
     normal_windows: tuple[np.ndarray, np.ndarray]
     initial: InitialGrasp
+    restart: str = ""  # why the windows restarted at this measurement ("" when they did not)
+    contact: int = 0  # the contact this measurement belongs to (0 until the first gap)
+    pad: PadState | None = None  # the pad-model estimate's memory (fit method pad)
 
 
 def observe(state: ControllerState, meas: Measurement, params: ControllerParams, hand: HandGeometry,
             pad: PadLayout) -> tuple[ControllerState, Observation | Stop]:
     """Contacts, F_k, d_k, gamma_k and the object-frame mapping of one measurement.
 
-    Returns the updated state and the observation, or the unchanged state and a
-    :class:`Stop` when the measurement cannot be used (lost contact, coincident contacts).
+    Returns the updated state and the observation, or the state and a :class:`Stop` when
+    the measurement cannot be used (lost contact, coincident contacts); after a lost contact
+    the state is marked (:func:`contact_lost`) so that the windows restart at the next contact.
     The arithmetic is on floats (two-element vectors as pairs); arrays are made only for the
     :class:`Observation`.
     """
     perceived = perceive(state, meas, params, hand, pad)
     if isinstance(perceived, Stop):
-        return state, perceived
+        return (contact_lost(state) if perceived.termination is Termination.CONTACT_LOST else state), perceived
     obs, memory = perceived
     return ControllerState(*memory, segment=state.segment, segment_iterations=state.segment_iterations,
                            best_abs_eps=state.best_abs_eps, since_best=state.since_best), obs
@@ -117,7 +137,7 @@ def observe(state: ControllerState, meas: Measurement, params: ControllerParams,
 def perceive(state: ControllerState, meas: Measurement, params: ControllerParams, hand: HandGeometry,
              pad: PadLayout) -> tuple[Observation, tuple] | Stop:
     """:func:`observe` without making the new state: ``(observation, memory)``, ``memory`` the
-    new state's fields ``k`` ... ``normal_windows`` in :class:`ControllerState`'s order, or the
+    new state's fields :data:`MEMORY_FIELDS` in :class:`ControllerState`'s order, or the
     :class:`Stop`. For a caller that sets the remaining fields itself (the controller's step,
     which then makes one state per iteration)."""
     q = tuple(np.asarray(meas.joints_rad, dtype=float).tolist())
@@ -139,7 +159,7 @@ def perceive(state: ControllerState, meas: Measurement, params: ControllerParams
     theta = math.atan2(ly, lx)
 
     # the links under load (compliance compensation): where the contacts really are
-    q_link = deflected_joints_at(hand, q, local, (f1, f2), (n1x, n1y, n2x, n2y), params.joint_stiffness_nm_per_rad)
+    q_link = deflected_joints_at(hand, q, local, (f1, f2), (n1x, n1y, n2x, n2y), params.stiffness)
     a1x, a1y, m1x, m1y = contact_w_at(hand, 0, q_link[0], q_link[1], local[0])
     a2x, a2y, m2x, m2y = contact_w_at(hand, 1, q_link[2], q_link[3], local[1])
     llx, lly = a2x - a1x, a2y - a1y
@@ -157,6 +177,18 @@ def perceive(state: ControllerState, meas: Measurement, params: ControllerParams
     else:
         gamma = state.gamma_rad + rolling_increment_floats(hand, state.joints_rad, q_link, state.s_m, s)
     g_paper = gamma_paper(params, initial.joints_rad, q, d)
+
+    # a contact gap (a pad lost contact, or the readings far apart): the windows start afresh
+    restart, contact = "", state.contact
+    windows_before, normals_before, pad_before = state.windows, state.normal_windows, state.pad
+    if state.stamp_ns is not None:
+        gap_s = (meas.stamp_ns - state.stamp_ns) * 1e-9
+        if state.lost or gap_s > params.max_gap_s:
+            restart = (f"contact regained after {gap_s:.2f} s" if state.lost else
+                       f"readings {gap_s:.2f} s apart") + ": curvature windows restarted"
+            contact += 1
+            windows_before = normals_before = (_EMPTY, _EMPTY)
+            pad_before = None
 
     # object-frame mapping (E6) and the sliding windows (E7)
     if state.initial is None:
@@ -176,15 +208,22 @@ def perceive(state: ControllerState, meas: Measurement, params: ControllerParams
                                                                 *initial.p2_o, None if first else state.p1_o, predicted)
         mapped_p1, mapped_p2 = (x1, y1), (x2, y2)
     size = params.window
-    windows = (push_window(state.windows[0], mapped_p1, size), push_window(state.windows[1], mapped_p2, size))
+    windows = (push_window(windows_before[0], mapped_p1, size), push_window(windows_before[1], mapped_p2, size))
     normal_windows = (
-        push_window(state.normal_windows[0], (s1, normal_angle_o((m1x, m1y), gamma, initial.psi_rad[0])), size),
-        push_window(state.normal_windows[1], (s2, normal_angle_o((m2x, m2y), gamma, initial.psi_rad[1])), size),
+        push_window(normals_before[0], (s1, normal_angle_o((m1x, m1y), gamma, initial.psi_rad[0])), size),
+        push_window(normals_before[1], (s2, normal_angle_o((m2x, m2y), gamma, initial.psi_rad[1])), size),
     )
+    pad_state = None
+    if params.method == "pad":  # the pad-model estimate's memory (only where it is the controller's)
+        pad_state = pad_update(pad_model(params.calibration, hand, pad), pad_before, meas.stamp_ns,
+                               meas.frame_stamp_ns, meas.joints_rad, meas.texels1, meas.texels2, params.pad_window)
     obs = Observation(k, meas.stamp_ns, np.array((f1, f2)), sum2(f1, f2) / 2, np.array(s),
                       np.array(((p1x, p1y), (p2x, p2y))), np.array(((n1x, n1y), (n2x, n2y))), d, theta, gamma, g_paper,
-                      np.array((mapped_p1, mapped_p2)), flagged, residual, windows, normal_windows, initial)
-    return obs, (k + 1, initial, gamma, q_link, s, mapped_p1, state.p1_o, windows, normal_windows)
+                      np.array((mapped_p1, mapped_p2)), flagged, residual, windows, normal_windows, initial, restart,
+                      contact, pad_state)
+    return obs, (k + 1, initial, gamma, q_link, s, mapped_p1, state.p1_o, windows, normal_windows, meas.stamp_ns,
+                 contact, pad_state, False)
 
 
-__all__ = ["ControllerState", "InitialGrasp", "Observation", "Pair", "gamma_paper", "observe", "perceive"]
+__all__ = ["MEMORY_FIELDS", "ControllerState", "InitialGrasp", "Observation", "Pair", "contact_lost", "gamma_paper",
+           "observe", "perceive"]

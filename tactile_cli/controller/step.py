@@ -19,14 +19,16 @@ from dataclasses import dataclass, replace
 
 import numpy as np
 
-from ..estimation.fits import FingerEstimate, estimate_curvature_pair
+from ..estimation.circle import CircleFit
+from ..estimation.fits import FingerEstimate, estimate_curvature_pair, usable_radius
+from ..estimation.padrolling import interval, pad_estimates
 from ..estimation.rolling import gamma_rolling_increment
 from ..model.geometry import NAN2, dot2
 from ..model.hand import HandGeometry, contact_w_at, hand_ik_at, profile_point
 from ..model.outcomes import Stop, Termination
 from ..model.pad import PadLayout, pad_contact
 from .params import ControllerParams
-from .perception import ControllerState, InitialGrasp, Observation, gamma_paper, observe, perceive
+from .perception import ControllerState, InitialGrasp, Observation, contact_lost, gamma_paper, observe, perceive
 from ..model.records import FingerFit, Measurement, StepRecord
 
 
@@ -76,16 +78,17 @@ def _no_fit(reason: str) -> FingerFit:
     return FingerFit(False, False, reason, math.nan, math.nan, NAN2, NAN2, math.nan, math.nan, math.nan, 0)
 
 
-def _finger_fit_record(est: FingerEstimate | None, used: bool, reason: str, center_w) -> FingerFit:
+def _finger_fit_record(est: FingerEstimate | None, used: bool, reason: str, center_w, oracle: bool = False) -> FingerFit:
     if est is None:
         return _no_fit(reason)
     fit = est.fit
+    low, high = interval(fit)
     return FingerFit(
         bool(fit.ok), used, reason, float(fit.radius_m) if fit.ok else math.nan,
         float(fit.curvature_per_m) if fit.ok else math.nan,
         _center(fit) if fit.ok else NAN2,
         np.asarray(center_w, dtype=float), float(fit.rms_m), float(fit.curvature_std_per_m),
-        float(fit.arc_span_rad), int(fit.n_points),
+        float(fit.arc_span_rad), int(fit.n_points), low, high, oracle,
     )
 
 def _center(fit) -> np.ndarray:
@@ -98,13 +101,33 @@ def _center(fit) -> np.ndarray:
     return np.array((ax + nx / k, ay + ny / k))
 
 
-def fit_fingers(obs: Observation, params: ControllerParams, method: str | None = None) -> tuple[FingerEstimate, ...]:
-    """Each finger's curvature estimate over its window (E7, E8) and whether it is usable."""
+def normals_o(obs: Observation) -> tuple[np.ndarray, np.ndarray]:
+    """The inward pad normals of both contacts in O."""
     (n1x, n1y), (n2x, n2y) = obs.normal_w.tolist()
     c, s = math.cos(-obs.gamma_rad), math.sin(-obs.gamma_rad)  # geometry.rotate(-gamma, n) of each, on floats
-    normals_o = (np.array((c * n1x - s * n1y, s * n1x + c * n1y)), np.array((c * n2x - s * n2y, s * n2x + c * n2y)))
-    return estimate_curvature_pair(method or params.fit_method, obs.windows, obs.normal_windows, obs.p_mapped_o,
-                                   normals_o, params.usability)
+    return np.array((c * n1x - s * n1y, s * n1x + c * n1y)), np.array((c * n2x - s * n2y, s * n2x + c * n2y))
+
+
+def fit_fingers(obs: Observation, params: ControllerParams, method: str | None = None) -> tuple[FingerEstimate, ...]:
+    """Each finger's curvature estimate over its window (E7, E8) and whether it is usable.
+
+    ``pad`` reads the observation's pad-model memory (kept when it is the controller's method)."""
+    normals = normals_o(obs)
+    method = method or params.method
+    if method == "pad":
+        fits = pad_estimates(obs.pad, obs.p_mapped_o, normals)
+        return tuple(usable_radius(fits[i], params.usability, normals[i], obs.p_mapped_o[i]) for i in range(2))
+    return estimate_curvature_pair(method, obs.windows, obs.normal_windows, obs.p_mapped_o, normals,
+                                   params.usability)
+
+
+def oracle_estimate(curvature_per_m: float, obs: Observation, finger: int, params: ControllerParams) -> FingerEstimate:
+    """The estimate of a given (true) curvature at a finger's contact, under the controller's
+    usability rule (a radius out of its range, a flat face, falls back as an estimate would)."""
+    normal = normals_o(obs)[finger]
+    k = float(curvature_per_m)
+    fit = CircleFit(True, "", "oracle", k, np.array(obs.p_mapped_o[finger], dtype=float), normal, 0.0, 0.0, 0.0, 0)
+    return usable_radius(fit, params.usability, normal, obs.p_mapped_o[finger])
 
 
 def step(
@@ -114,16 +137,25 @@ def step(
     params: ControllerParams,
     hand: HandGeometry,
     pad: PadLayout,
+    oracle_curvature: tuple[float | None, float | None] | None = None,
 ) -> tuple[ControllerState, Command]:
-    """One iteration of Algorithm 1 (lines 3-16). Never raises on bad geometry."""
+    """One iteration of Algorithm 1 (lines 3-16). Never raises on bad geometry.
+
+    ``oracle_curvature``: per finger, a curvature (1/m) to use in stage 2 in place of the
+    estimate (None or nan for a finger: its estimate), e.g. the simulation's truth at the
+    contact for the oracle ablation; its circle is recorded with ``oracle`` set.
+    """
     if target.segment != state.segment:  # a new call of Algorithm 1: E9 counters restart
         state = replace(state, segment=target.segment, segment_iterations=0, best_abs_eps=math.inf, since_best=0)
     k = state.k
     perceived = perceive(state, meas, params, hand, pad)  # observe(), its new state made once, below
     if isinstance(perceived, Stop):
-        return state, _stop(state, meas, target, perceived, params, pad)
+        lost = contact_lost(state) if perceived.termination is Termination.CONTACT_LOST else state
+        return lost, _stop(state, meas, target, perceived, params, pad)
     obs, memory = perceived
     notes: list[str] = []
+    if obs.restart:
+        notes.append(obs.restart)
     if obs.mapping_flagged:
         notes.append(f"mapping: circles do not meet (residual {obs.mapping_residual_m * 1e3:.3f} mm)")
     (p1x, p1y), (p2x, p2y) = p = obs.p_w.tolist()
@@ -149,10 +181,15 @@ def step(
     stage = 0
     if target.use_curvatures and k > params.window:
         for i, est in enumerate(fit_fingers(obs, params)):
+            given = oracle_curvature[i] if oracle_curvature is not None else None
+            oracle = given is not None and math.isfinite(given)
+            if oracle:
+                est = oracle_estimate(given, obs, i, params)
             r = est.radius_m
             if r is None:
-                notes.append(f"finger {i + 1}: fit unusable ({est.why}), virtual circumference")
-                fits.append(_finger_fit_record(est, False, est.why, NAN2))
+                notes.append(f"finger {i + 1}: {'oracle curvature' if oracle else 'fit'} unusable ({est.why}), "
+                             "virtual circumference")
+                fits.append(_finger_fit_record(est, False, est.why, NAN2, oracle))
                 continue
             (px, py), (nx, ny) = p[i], n[i]
             cx, cy = px + r * nx, py + r * ny  # centre at distance r along the inward normal
@@ -161,7 +198,7 @@ def step(
             else:  # E11: turn the contact about the centre of its circle by the step
                 c, sn = math.cos(gamma_next - gamma), math.sin(gamma_next - gamma)
                 p_star[i] = [cx - r * (c * nx - sn * ny), cy - r * (sn * nx + c * ny)]
-            fits.append(_finger_fit_record(est, True, "", (cx, cy)))
+            fits.append(_finger_fit_record(est, True, "oracle" if oracle else "", (cx, cy), oracle))
             stage = 1
     else:
         why = "stage 1" if target.use_curvatures else "curvatures off"
@@ -285,6 +322,6 @@ def _stop(state, meas, target, stop: Stop, params, pad) -> Command:
     return Command(q, stop, record)
 
 __all__ = [
-    "Command", "ControllerState", "InitialGrasp", "Observation", "Target", "observe", "fit_fingers", "step",
+    "Command", "ControllerState", "InitialGrasp", "Observation", "Target", "observe", "fit_fingers", "normals_o", "oracle_estimate", "step",
     "distance_step", "next_gamma", "gamma_paper", "gamma_rolling_increment", "friction_check",
 ]

@@ -2,9 +2,12 @@
 
 * :func:`fit_circle` dispatches a window of mapped points to one circle fit
   (:data:`CIRCLE_FIT_METHODS`).
-* :func:`estimate_curvature` is the per-finger estimate of stage 2 for any of
-  :data:`FIT_METHODS`: the three circle fits of the mapped points, or ``rolling``, the rate
-  at which the contact normal turns per rolled arc (:mod:`tactile_cli.estimation.rolling`).
+* :func:`estimate_curvature` is the per-finger estimate of stage 2 for the circle fits of
+  the mapped points and ``rolling``, the rate at which the contact normal turns per rolled
+  arc (:mod:`tactile_cli.estimation.rolling`); a free fit whose arc is too short for its
+  points' scatter is refused with the reason (:mod:`tactile_cli.estimation.refusal`).
+  ``pad`` (the rolling estimate with a model of the pads) keeps a memory of its own:
+  :mod:`tactile_cli.estimation.padrolling`.
 * :class:`UsabilityRule` and :func:`usable_radius` are the one rule that decides whether a
   fit's radius may be used (the controller falls back to the virtual circumference when it
   may not); the controller, ``tactile fit`` and the benchmarks all apply it, each with its
@@ -23,13 +26,14 @@ import numpy as np
 from .algebraic import fit_hyper
 from .circle import CircleFit
 from .geometric import fit_geometric
+from .refusal import normal_turn, refuse_short_arc
 from .rolling import fit_normal_rate, fit_normal_rate_pair
 from .tangent import fit_tangent
 
 #: fits of a window of points (the paper's "circular regression" is one of the free ones)
 CIRCLE_FIT_METHODS = ("hyper", "geometric", "tangent")
-#: curvature estimates stage 2 can use: ``rolling`` and the circle fits
-FIT_METHODS = ("rolling", "tangent", "geometric", "hyper")
+#: curvature estimates stage 2 can use: ``pad``, ``rolling`` and the circle fits
+FIT_METHODS = ("pad", "rolling", "tangent", "geometric", "hyper")
 
 
 def fit_circle(points_m: np.ndarray, method: str, contact_m: np.ndarray | None = None,
@@ -113,12 +117,12 @@ def usable_radius(fit: CircleFit, rule: UsabilityRule, normal_o=None, contact_o=
 
     The sign of a free fit (whose curvature is >= 0) is the side of its centre relative to
     the inward normal at the contact (``normal_o``, ``contact_o``); without them it is
-    positive. ``tangent`` and ``rolling`` fits carry their sign.
+    positive. ``tangent``, ``rolling`` and ``pad`` fits carry their sign.
     """
     if not fit.ok:
         return FingerEstimate(fit, None, fit.reason)
     k = float(fit.curvature_per_m)
-    if fit.method in ("tangent", "rolling") or normal_o is None or contact_o is None or k == 0:
+    if fit.method in ("tangent", "rolling", "pad") or normal_o is None or contact_o is None or k == 0:
         signed_k = k
     else:
         side = float((fit.center_m - contact_o) @ normal_o)
@@ -143,7 +147,7 @@ def estimate_curvature(method: str, finger: int, points_o, normal_window, contac
 
     Parameters
     ----------
-    method : one of :data:`FIT_METHODS`.
+    method : one of :data:`FIT_METHODS` but ``pad``.
     finger : 0 (f1) or 1 (f2).
     points_o : (n, 2) window of mapped contact points in O (the circle fits).
     normal_window : (n, 2) rows ``(s_m, phi_rad)`` of the rolling estimate.
@@ -154,6 +158,7 @@ def estimate_curvature(method: str, finger: int, points_o, normal_window, contac
     else:
         # contact_std_m=None: the contact is the newest (noisy) mapped point; count its error
         fit = fit_circle(points_o, method, contact_m=contact_o, normal=normal_o, contact_std_m=None)
+        fit = refuse_short_arc(fit, points_o, normal_turn_rad=normal_turn(normal_window))
     return usable_radius(fit, rule, normal_o, contact_o)
 
 

@@ -85,3 +85,25 @@ def pad_reading(counts, layout: PadLayout, threshold_n: float) -> tuple[bool, fl
     if not (total >= threshold_n and total > 0):  # also catches nan
         return False, total if math.isfinite(total) else 0.0, math.nan
     return True, total, float(rows.dot(layout.row_s_m)) / total  # the inner product of `rows @ row_s_m`
+
+
+class ContactRuns:
+    """Per pad, the samples without contact and the times it lost contact (runs of such
+    samples), counted one sample at a time (:meth:`add`)."""
+
+    def __init__(self):
+        self.lost = [0, 0]
+        self.liftoffs = [0, 0]
+        self._off = [False, False]
+
+    def add(self, in1: bool, in2: bool) -> None:
+        for i, inside in enumerate((in1, in2)):
+            off = not inside
+            self.lost[i] += off
+            self.liftoffs[i] += off and not self._off[i]
+            self._off[i] = off
+
+    def text(self, noun: str = "sample") -> str:
+        """``"f1 lost contact 2 times (5 samples)"`` for each pad that did; "" when none did."""
+        return "; ".join(f"f{i + 1} lost contact {n} time{'s' if n != 1 else ''} ({m} {noun}{'s' if m != 1 else ''})"
+                         for i, (n, m) in enumerate(zip(self.liftoffs, self.lost)) if n)

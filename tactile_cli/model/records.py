@@ -16,6 +16,7 @@ Units are SI throughout (m, N, rad, s); times are integer nanoseconds where name
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 from enum import Enum
 
@@ -69,7 +70,12 @@ class Measurement:
 
 @dataclass(frozen=True)
 class FingerFit:
-    """One finger's circle as used (or rejected) by the controller at one iteration."""
+    """One finger's circle as used (or rejected) by the controller at one iteration.
+
+    ``curvature_low_per_m`` / ``curvature_high_per_m``: the curvature's 95 % interval (nan
+    when there is none); ``oracle``: the curvature was the one given to the controller
+    (the simulation's truth at the contact, for the oracle ablation), not its estimate.
+    """
 
     ok: bool
     used: bool
@@ -82,6 +88,9 @@ class FingerFit:
     curvature_std_per_m: float
     arc_span_rad: float
     n_points: int
+    curvature_low_per_m: float = math.nan
+    curvature_high_per_m: float = math.nan
+    oracle: bool = False
 
 
 @dataclass(frozen=True)

@@ -143,6 +143,9 @@ float64[] fit_rms_m
 float64[] fit_curvature_std_per_m
 float64[] fit_arc_span_rad
 uint32[] fit_n_points
+float64[] fit_curvature_low_per_m   # 95 % interval of the curvature, nan when there is none
+float64[] fit_curvature_high_per_m
+bool[] fit_oracle         # the curvature was given (the simulation's truth, an ablation), not estimated
 string termination        # empty while running
 string note               # events of this iteration, ';'-separated
 """,
@@ -176,7 +179,8 @@ STEP_ARRAYS = {"finger_force_n": (2,), "s_m": (2,), "p_contact_w": (2, 2), "norm
                 "p_star_w": (2, 2), "p_target_w": (2, 2), "q_target_rad": (4,),
                 "p_mapped_o": (2, 2)}
 FIT_SCALARS = ("ok", "used", "reason", "radius_m", "curvature_per_m", "rms_m",
-                "curvature_std_per_m", "arc_span_rad", "n_points")
+                "curvature_std_per_m", "arc_span_rad", "n_points", "curvature_low_per_m", "curvature_high_per_m",
+                "oracle")
 FIT_ARRAYS = ("center_o_m", "center_w_m")
 
 TOPIC_TYPES = {

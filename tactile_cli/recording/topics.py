@@ -9,6 +9,7 @@ which every message was written twice) is read once, and counted in a warning.
 
 from __future__ import annotations
 
+import math
 import pathlib
 from dataclasses import dataclass
 from typing import Any, Callable, Iterator
@@ -48,7 +49,7 @@ def stamp_of(msg: Any) -> int:
 _INT = {"segment", "iteration", "stage"}
 _BOOL = {"use_curvatures", "reachable", "mapping_flagged"}
 _STR = {"termination", "note"}
-_FIT_TYPES = {"ok": bool, "used": bool, "reason": str, "n_points": int}
+_FIT_TYPES = {"ok": bool, "used": bool, "reason": str, "n_points": int, "oracle": bool}
 
 
 def _arr(values: Any, shape: tuple[int, ...]) -> np.ndarray:
@@ -65,11 +66,18 @@ def _scalar(name: str, value: Any):
     return float(value)
 
 
+#: fields a ManipulationStep of format 3 written before they existed lacks: their value then
+_FIT_ADDED = {"curvature_low_per_m": (math.nan, math.nan), "curvature_high_per_m": (math.nan, math.nan),
+              "oracle": (False, False)}
+
+
 def step_of(msg: Any) -> StepRecord:
     """A StepRecord of a decoded ``ManipulationStep``."""
     centres = {name: _arr(getattr(msg, f"fit_{name}"), (2, 2)) for name in FIT_ARRAYS}
+    values = {name: getattr(msg, f"fit_{name}") if name not in _FIT_ADDED else
+              getattr(msg, f"fit_{name}", _FIT_ADDED[name]) for name in FIT_SCALARS}
     fits = tuple(
-        FingerFit(**{name: _FIT_TYPES.get(name, float)(getattr(msg, f"fit_{name}")[i]) for name in FIT_SCALARS},
+        FingerFit(**{name: _FIT_TYPES.get(name, float)(values[name][i]) for name in FIT_SCALARS},
                   **{name: centres[name][i].copy() for name in FIT_ARRAYS})
         for i in range(2))
     scalars = {name: _scalar(name, getattr(msg, name)) for name in STEP_SCALARS}
