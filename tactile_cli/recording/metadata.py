@@ -178,6 +178,10 @@ class RecordingInfo:
         return bool(self.run)
 
 
+#: how a field that may be unset (default None) is typed, by its annotation's first type
+_UNSET_KINDS = {"float": 0.0, "int": 0, "str": "", "tuple": (0.0, 0.0)}
+
+
 def _bad(record: str, key: str, text: Any, why: str, path) -> RecordingError:
     where = f"{path}: " if path else ""
     return RecordingError(f"{where}{record}: {key} = {text!r}: {why}", path)
@@ -199,6 +203,8 @@ def _decode_fields(cls, base, record: str, prefix: str, values: dict[str, str], 
         if isinstance(value, list):
             value = tuple(value)
         default = getattr(base, f.name)
+        if default is None:  # a field whose value may be left unset: its kind from its type
+            default = _UNSET_KINDS.get(str(f.type).split(" | ")[0].strip("'\""), value)
         if isinstance(default, bool) or isinstance(value, bool):
             ok = isinstance(value, bool) == isinstance(default, bool)
         elif isinstance(default, (int, float)):
@@ -307,6 +313,46 @@ def _decode_status(status: dict[str, str] | None, path, own_version: str | None)
                                  segments_reached=count("segments_reached"), friction_needed=friction)
 
 
+def _nominal_hand(controller: ControllerParams, run: dict[str, str], layout: PadLayout, path,
+                 assumptions: list[str]) -> ControllerParams:
+    """``controller`` with its unset hand calibration and curvature estimate taken from the
+    recorded plant's nominal hand (its ``plant.`` and ``sensor.`` values where recorded), or,
+    without ``tactile.run``, from the default (SDH2) twin's: each named in an assumption."""
+    from ..estimation.calibration import nominal
+    from ..plant.profiles import DEFAULT_PROFILE, PROFILES
+    from ..specs import apply_specs
+
+    name = run.get("plant") or DEFAULT_PROFILE
+    profile = PROFILES.get(name, PROFILES[DEFAULT_PROFILE])
+    plant, sensor = profile.defaults()
+    if run:
+        try:
+            plant = _decode_fields(profile.plant_class, plant, META_RUN, "plant.", run, path, [])
+            sensor = apply_specs(sensor, profile.sensor_specs, {spec.key: literal(run[f"sensor.{spec.key}"])
+                                                                for spec in profile.sensor_specs
+                                                                if f"sensor.{spec.key}" in run})
+        except (RecordingError, ValueError, TypeError):
+            plant, sensor = profile.defaults()  # values the run's own checks refused: the profile's
+    cal, method = nominal(profile.name, plant, sensor, layout)
+    unset = controller.unresolved()
+    resolved = controller.resolved(cal, method)
+    where = f"no {META_RUN}" if not run else f"{META_RUN} has no {', '.join(unset)}"
+    k1, k2 = resolved.joint_stiffness_nm_per_rad
+    if "joint_stiffness_nm_per_rad" in unset:
+        assumptions.append(Assumption(f"{'no joint calibration' if not run else where}: the compliance compensation "
+                                      f"assumes the {profile.name} twin's joint stiffness {k1:g}, {k2:g} N m/rad",
+                                      "joint_stiffness"))
+    pads = [f for f in unset if f.startswith("pad_")]
+    if pads or "fit_method" in unset:
+        r = resolved.calibration.response
+        text = (f"the {profile.name} twin's nominal pads (lags {r.t1_s * 1e3:.3g} and {r.t2_s * 1e3:.3g} ms, creep "
+                f"{r.creep_rate_per_s * 100:.3g} %/s, static map)" if pads else "")
+        method_text = f"the {resolved.fit_method} curvature estimate" if "fit_method" in unset else ""
+        assumptions.append(Assumption(f"{'no hand calibration' if not run else where}: assumed "
+                                      f"{' and '.join(t for t in (text, method_text) if t)}", "pad_calibration"))
+    return resolved
+
+
 def decode(metadata: dict[str, dict[str, str]], path=None, calibration: Calibration | None = None) -> RecordingInfo:
     """Decode every ``tactile.*`` record of ``metadata`` (see the module docstring).
 
@@ -318,22 +364,23 @@ def decode(metadata: dict[str, dict[str, str]], path=None, calibration: Calibrat
     run = dict(metadata.get(META_RUN, {}))
     missing: list[str] = []
     controller = _decode_fields(ControllerParams, ControllerParams(), META_RUN, "controller.", run, path, missing)
+    layout = _decode_layout(metadata.get(META_SENSOR, {}), path, assumptions, calibration)
+    unset = controller.unresolved()
+    missing = [m for m in missing if m not in unset]
     if not run:
         assumptions.append(Assumption(f"no {META_RUN}: the controller parameters are the defaults (F_d = "
                                       f"{controller.force_target_n:g} N, m = {controller.window})", "run"))
-        k1, k2 = controller.joint_stiffness_nm_per_rad
-        assumptions.append(Assumption(f"no joint calibration: the compliance compensation assumes the simulated "
-                                      f"hand's joint stiffness {k1:g}, {k2:g} N m/rad", "joint_stiffness"))
     elif missing:
         assumptions.append(Assumption(f"{META_RUN} has no controller.{', controller.'.join(missing)}: defaults used",
                                       "run"))
+    if unset:
+        controller = _nominal_hand(controller, run, layout, path, assumptions)
     hand_meta = metadata.get(META_HAND)
     hand_missing: list[str] = []
     hand = _decode_fields(HandGeometry, HandGeometry(), META_HAND, "", hand_meta or {}, path, hand_missing)
     if hand_meta is None:
         assumptions.append(Assumption(f"no {META_HAND}: assumed the SDH2 geometry (links {hand.l1_m * 1e3:g} and "
                                       f"{hand.l2_m * 1e3:g} mm, bases {hand.base_distance_m * 1e3:g} mm apart)", "hand"))
-    layout = _decode_layout(metadata.get(META_SENSOR, {}), path, assumptions, calibration)
     seed = None
     if "seed" in run:
         try:

@@ -107,7 +107,9 @@ class RunConfig:
     default, or ``ideal``); ``plant`` and ``sensor`` are that profile's parameter objects
     (None: its defaults). Without ``profile``, the profile is the one of the ``plant`` /
     ``sensor`` given, else the default. ``grasp`` None: the profile's blind grasp
-    (:meth:`~tactile_cli.plant.profile.Profile.grasp` of the defaults).
+    (:meth:`~tactile_cli.plant.profile.Profile.grasp` of the defaults). The controller's
+    hand calibration and curvature estimate left unset (None) are the simulated hand's
+    nominal ones (:func:`tactile_cli.estimation.calibration.nominal`): a set value wins.
     """
 
     spec: ObjectSpec
@@ -154,6 +156,11 @@ class RunConfig:
             raise ParameterError("plant", f"the {profile.name} plant profile needs {profile.plant_class.__name__} "
                                           f"and {profile.sensor_class.__name__} parameters")
         profile.check(plant, sensor)
+        from ..estimation.calibration import nominal
+
+        calibration, method = nominal(profile.name, plant, sensor, self.layout)
+        # the controller's hand calibration: what was set, else the simulated hand's nominal figures
+        object.__setattr__(self, "controller", self.controller.resolved(calibration, method))
         if self.grasp is None:
             object.__setattr__(self, "grasp", profile.grasp(GraspParams()))
         object.__setattr__(self, "profile", profile.name)

@@ -44,11 +44,29 @@ def test_unknown_paper_unit_key():
         ControllerParams.from_paper_units(colour=3)
 
 
-def test_every_controller_field_but_the_calibration_has_a_paper_unit_key():
+def test_every_controller_field_has_a_paper_unit_key():
     from dataclasses import fields
 
     keyed = {spec.field for spec in CONTROLLER_SPECS}
-    assert {f.name for f in fields(ControllerParams)} - keyed == {"joint_stiffness_nm_per_rad"}
+    assert {f.name for f in fields(ControllerParams)} - keyed == set()
     for spec in CONTROLLER_SPECS:
         value = getattr(ControllerParams(), spec.field)
+        if value is None:  # the hand calibration and method left to the hand
+            assert spec.optional and spec.to_si(spec.to_paper(value)) is None
+            continue
         assert spec.to_si(spec.to_paper(value)) == (pytest.approx(value) if spec.kind == "float" else value)
+
+
+def test_unset_calibration_is_the_hands_nominal_and_a_set_value_wins():
+    from tactile_cli.estimation.calibration import UNCALIBRATED, nominal
+    from tactile_cli.model.pad import PadLayout
+    from tactile_cli.plant.profiles import PROFILES
+
+    p = ControllerParams()
+    assert p.calibration == UNCALIBRATED and p.method == "rolling" and p.stiffness == (40.0, 8.0)
+    sdh2 = PROFILES["sdh2"]
+    cal, method = nominal("sdh2", *sdh2.defaults(), PadLayout())
+    resolved = ControllerParams(joint_stiffness_nm_per_rad=(300.0, 60.0)).resolved(cal, method)
+    assert resolved.fit_method == "pad" and resolved.joint_stiffness_nm_per_rad == (300.0, 60.0)  # the user's
+    assert resolved.calibration.response == cal.response and resolved.unresolved() == ()
+    assert cal.joint_stiffness_nm_per_rad == sdh2.defaults()[0].joint_stiffness_nm_per_rad

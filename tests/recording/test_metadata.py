@@ -47,10 +47,15 @@ def test_a_polygon_is_rebuilt_from_its_vertices():
 
 def test_a_recording_without_metadata_is_decoded_with_every_assumption_said():
     info = decode({})
-    assert info.controller == ControllerParams() and info.hand == HandGeometry() and info.layout == PadLayout()
+    from tactile_cli.estimation.calibration import nominal
+    from tactile_cli.plant.profiles import PROFILES
+
+    sdh2 = nominal("sdh2", *PROFILES["sdh2"].defaults(), PadLayout())
+    assert info.controller == ControllerParams().resolved(*sdh2)  # the default twin's hand, said out loud:
+    assert info.hand == HandGeometry() and info.layout == PadLayout()
     text = " | ".join(info.assumptions)
     assert "no tactile.run" in text and "no tactile.hand" in text and "no tactile.sensor" in text
-    assert "40, 8 N m/rad" in text  # the compliance compensation assumed, said out loud
+    assert "400, 80 N m/rad" in text and "no hand calibration: assumed the sdh2 twin's nominal pads" in text
     partial = decode({META_RUN: {"controller.window": "12"}})
     assert partial.controller.window == 12
     assert any("controller.force_target_n" in a for a in partial.assumptions)
