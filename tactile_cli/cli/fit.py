@@ -29,7 +29,9 @@ def output_format(style: str | None, output: str | None, default: str, choices) 
 @option("--window", type=click.IntRange(min=3), default=None, metavar="M", default_text="the recording's",
               help="m: mapped points per circle fit (paper: 30)")
 @option("--method", type=click.Choice(FIT_METHODS), default=None, default_text="the recording's",
-              help="curvature estimate: rolling (normal's rate of turn per rolled arc; the controller's default), tangent "
+              help="curvature estimate: pad (the normal's rate of turn per rolled arc with the pads' response "
+                   "undone; offline: from past and future frames; the sdh2 controller's default), rolling (the same "
+                   "from the raw barycenter; the ideal plant's default), tangent "
                    "(circle tangent to the pad), geometric (the paper's free regression, Hyper + orthogonal), "
                    "hyper (algebraic only)")
 @option("--format", "style", type=click.Choice(["table", "csv", "json"]), default=None,
@@ -66,7 +68,7 @@ def fit(recording, window, method, style, output_path, force, rrd, **values):
     with output(out, force, inputs=(recording,)) as write:
         view = FitOutput(style, write)
         on_iteration = view.iteration if rrd_out is None else (lambda it: (view.iteration(it), kept.append(it)))
-        report = fit_file(recording, method, window, stiffness, selection, on_iteration)
+        report = fit_file(recording, method, window, stiffness, selection, on_iteration, reading.pad_calibration)
         for w in report.warnings:
             warn(f"{recording}: {render(w)}")
         view.finish(report)

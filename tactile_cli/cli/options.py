@@ -13,8 +13,8 @@ import click
 
 from ..controller.params import CONTROLLER_SPECS
 from ..options.core import CONFIG_KEY
-from ..options.reading import READING, READING_SPECS
-from ..run.options import RUN_SPECS, defaults
+from ..options.reading import CALIBRATION_KEYS, READING, READING_SPECS
+from ..run.options import RUN, RUN_SPECS, defaults
 from .common import key_flag
 from .group import option
 
@@ -24,8 +24,9 @@ READING_DEFAULTS = {
     "tactile_topic": "the recording's one of that type",
     "pads": "the driver's 3,5; 1,5 in this tool's format-1 recordings",
     "force_per_count_mn": "the recording's, else the DSA 9205 datasheet's 0.708",
-    "joint_stiffness": "the recording's, else 40,8",
+    "joint_stiffness": "the recording's, else the SDH2 twin's 400,80",
     "stamps": "header",
+    **{key: "the recording's, else the SDH2 twin's nominal" for key in CALIBRATION_KEYS if key != "joint_stiffness"},
 }
 _READING_METAVARS = {"joint_topic": "TOPIC", "tactile_topic": "TOPIC", "pads": "F1,F2", "force_per_count_mn": "MN",
                      "joint_stiffness": "PROXIMAL,DISTAL"}
@@ -82,12 +83,16 @@ def spec_option(spec, default=None, *, default_text: str | None = None, extra_he
     return option(key_flag(spec.key), dest, type=settings.pop("type", _click_type(spec)), **common, **settings)
 
 
-def spec_options(specs, defaults_: dict):
-    """The click options of ParamSpecs, in their order, with their defaults shown."""
+def spec_options(specs, defaults_: dict, option_set=None):
+    """The click options of ParamSpecs, in their order, with their defaults shown; a pair
+    (``PROXIMAL,DISTAL``) is typed by ``option_set``'s rule for its key."""
 
     def decorate(func):
         for spec in reversed(specs):
-            func = spec_option(spec, defaults_.get(spec.key))(func)
+            settings = {}
+            if spec.kind == "pair" and option_set is not None:
+                settings = {"type": str, "callback": _parsed_by(option_set, spec.key), "metavar": "PROXIMAL,DISTAL"}
+            func = spec_option(spec, defaults_.get(spec.key), **settings)(func)
         return func
 
     return decorate
@@ -97,7 +102,7 @@ _RUN_DEFAULTS = defaults()
 _BY_KEY = {s.key: s for s in (*RUN_SPECS, *CONTROLLER_SPECS)}
 #: the options of a run that ``simulate`` and ``sweep`` share (object and seed are their own)
 SHARED_RUN_SPECS = tuple(s for s in RUN_SPECS if s.key not in ("object", "seed")) + CONTROLLER_SPECS
-run_options = spec_options(SHARED_RUN_SPECS, _RUN_DEFAULTS)
+run_options = spec_options(SHARED_RUN_SPECS, _RUN_DEFAULTS, RUN)
 
 
 def run_option(key: str, **settings):
@@ -113,9 +118,9 @@ def config_option(text: str):
 
 def reading_options(stiffness: bool = False):
     """The reading options (``--joint-topic``, ``--tactile-topic``, ``--pads``,
-    ``--force-per-count-mn``, ``--stamps``; ``--joint-stiffness`` with ``stiffness``) and
-    their ``--config``."""
-    keys = [s.key for s in READING_SPECS if stiffness or s.key != "joint_stiffness"]
+    ``--force-per-count-mn``, ``--stamps``; with ``stiffness`` the hand calibration,
+    ``--joint-stiffness`` and the pads' ``--pad-...``) and their ``--config``."""
+    keys = [s.key for s in READING_SPECS if stiffness or s.key not in CALIBRATION_KEYS]
 
     def decorate(func):
         for spec in reversed([s for s in READING_SPECS if s.key in keys]):

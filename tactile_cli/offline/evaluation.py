@@ -23,11 +23,18 @@ from ..recording.platform import FLOAT_TOLERANCE
 @dataclass(frozen=True)
 class CurvatureScore:
     """One finger's curvature against the truth: median relative error over the iterations
-    with a fit, the share of those fits that were usable, and how many were scored."""
+    with a fit, the share of those fits that were usable, and how many were scored; over the
+    usable fits alone (where the truth is curved): the median and 90th percentile of the
+    relative error, how many, and the share whose 95 % interval (curvature +- 1.96 of its
+    standard deviation) holds the truth."""
 
     median_rel_error: float
     usable_share: float
     fits: int
+    used_median_rel_error: float = math.nan
+    used_p90_rel_error: float = math.nan
+    used_fits: int = 0
+    coverage: float = math.nan
 
 
 @dataclass(frozen=True)
@@ -53,6 +60,8 @@ class Evaluator:
         self._map_sq = np.zeros(2)
         self._map_n = 0
         self._curv = (array("d"), array("d"))  # 8 bytes per fitted iteration, for the median
+        self._used = (array("d"), array("d"))  # the usable fits' relative errors
+        self._covered = [0, 0]
         self._usable = [0, 0]
         self._fitted = 0
 
@@ -86,6 +95,9 @@ class Evaluator:
                 if est.fit.ok and math.isfinite(k_true) and k_true > 0:
                     k_fit = 1.0 / est.radius_m if est.usable else est.fit.curvature_per_m
                     self._curv[i].append(abs(k_fit - k_true) / k_true)
+                    if est.usable:
+                        self._used[i].append(abs(k_fit - k_true) / k_true)
+                        self._covered[i] += abs(k_fit - k_true) <= 1.959963984540054 * est.fit.curvature_std_per_m
 
     def result(self) -> Evaluation | None:
         """The scores (None when no iteration was given)."""
@@ -103,7 +115,12 @@ class Evaluator:
                            for i in range(2))
         scores = tuple(CurvatureScore(float(np.median(self._curv[i])) if self._curv[i] else math.nan,
                                       self._usable[i] / self._fitted if self._fitted else math.nan,
-                                      len(self._curv[i])) for i in range(2))
+                                      len(self._curv[i]),
+                                      float(np.median(self._used[i])) if self._used[i] else math.nan,
+                                      float(np.percentile(self._used[i], 90)) if self._used[i] else math.nan,
+                                      len(self._used[i]),
+                                      self._covered[i] / len(self._used[i]) if self._used[i] else math.nan)
+                       for i in range(2))
         return Evaluation(rms_deg("gamma"), rms_deg("paper"), mapped, scores)
 
 
@@ -171,10 +188,11 @@ class OnlineChecker:
         for i, online in enumerate(step.fits):
             if online.n_points == 0:  # stage 1, curvatures off or an unusable sample: no fit online
                 continue
-            if it is None or not it.fits:
+            fits = (it.online or it.fits) if it is not None else ()  # the causal estimate where fits are offline
+            if not fits:
                 self.missing += 1
                 continue
-            est = it.fits[i]
+            est = fits[i]
             self.compared += 1
             if bool(est.fit.ok) != bool(online.ok) or est.usable != bool(online.used):
                 self.flags += 1

@@ -11,6 +11,11 @@ checked against the offline circles. :func:`fit_file` does all of it for one fil
 (``tactile fit``), streaming: it holds one iteration at a time (plus a float per fitted
 iteration for the median curvature error against truth), so its memory does not grow with
 the recording's length. :func:`fit_recording` keeps every iteration (replay, tests).
+
+The ``pad`` estimate offline (:func:`tactile_cli.estimation.padrolling.offline_curvatures`) uses
+past and future frames: :func:`fit_file` reads the recording twice for it (first the
+measurements alone, gathered compactly: :func:`pad_inputs`), and an iteration's ``fits`` are
+then the offline ones, its ``online`` the controller's own (causal) estimate replayed.
 """
 
 from __future__ import annotations
@@ -18,19 +23,22 @@ from __future__ import annotations
 from dataclasses import dataclass, field, replace
 from typing import Callable, Iterable, Iterator
 
-from ..controller.step import ControllerState, Observation, fit_fingers, observe
+from ..controller.step import ControllerState, Observation, fit_fingers, normals_o, observe
 from ..estimation.circle import CircleFit
-from ..estimation.fits import FIT_METHODS, FingerEstimate
+from ..estimation.fits import FIT_METHODS, FingerEstimate, usable_radius
+from ..estimation.padrolling import OfflineCurvatures, OfflineInputs, offline_curvatures, pad_model
+from ..model.pad import ContactRuns, pad_reading
 from ..estimation.noslip import FrictionNeeded
 from .evaluation import (CurvatureScore, Evaluation, Evaluator, OnlineCheck, OnlineChecker, evaluate, online_check)
 from ..model.hand import HandGeometry
-from ..model.outcomes import Stop
+from ..model.outcomes import Stop, Termination
 from ..model.pad import PadLayout
 from ..controller.params import ControllerParams
 from ..recording import Advice, Selection, open_recording
 
 __all__ = ["CurvatureScore", "Evaluation", "FitReport", "FitResult", "FitSummary", "IterationFit",
-           "OnlineCheck", "evaluate", "fit_file", "fit_recording", "iter_fits", "online_check", "refit"]
+           "OnlineCheck", "evaluate", "fit_file", "fit_recording", "iter_fits", "offline_pad", "online_check",
+           "pad_inputs", "refit"]
 
 
 @dataclass(frozen=True)
@@ -42,6 +50,7 @@ class IterationFit:
     obs: Observation | None
     skipped: Stop | None  # why the sample was unusable (None when used)
     fits: tuple[FingerEstimate, ...]  # (f1, f2); () before the window has 3 points
+    online: tuple[FingerEstimate, ...] = ()  # the controller's own estimate, where ``fits`` are offline (pad)
 
 
 @dataclass(frozen=True)
@@ -50,6 +59,7 @@ class FitResult:
     window: int
     params: ControllerParams
     iterations: tuple[IterationFit, ...]
+    pad: OfflineInputs | None = None  # what the offline pad estimate needs (for refit)
 
     def last_usable(self, finger: int) -> tuple[CircleFit | None, int]:
         """The last fit of a finger that the controller could use, and its iteration."""
@@ -60,21 +70,70 @@ class FitResult:
 
 
 def iter_fits(measurements: Iterable, params: ControllerParams, hand: HandGeometry, layout: PadLayout,
-              method: str, extra_methods: tuple[str, ...] = ()) -> Iterator[tuple[IterationFit, dict]]:
+              method: str, extra_methods: tuple[str, ...] = (), offline: OfflineCurvatures | None = None,
+              gather: OfflineInputs | None = None) -> Iterator[tuple[IterationFit, dict]]:
     """Each iteration's perception and fits, and the fits of ``extra_methods`` on the same
-    observation (``{method: fits}``), one at a time."""
+    observation (``{method: fits}``), one at a time.
+
+    ``offline``: the offline ``pad`` curvatures of these measurements (:func:`offline_pad`),
+    used where ``pad`` is asked for (the iteration's ``online`` then holds the causal
+    estimate); without it ``pad`` is the causal one. ``gather`` collects what
+    :func:`offline_pad` needs, as the measurements go by."""
     if method not in FIT_METHODS:
         raise ValueError(f"unknown fit method {method!r}")  # a programming error: the CLI offers FIT_METHODS
     state = ControllerState()
+    model = pad_model(params.calibration, hand, layout) if gather is not None else None
     for k, meas in enumerate(measurements):
         state, obs = observe(state, meas, params, hand, layout)
+        if gather is not None:
+            gather.add(model, meas, -1 if isinstance(obs, Stop) else obs.contact)
         if isinstance(obs, Stop):
             yield IterationFit(k, meas.stamp_ns, None, obs, ()), dict.fromkeys(extra_methods, ())
             continue
         ready = len(obs.windows[0]) >= 3
         fits = tuple(fit_fingers(obs, params, method)) if ready else ()
-        extra = {m: tuple(fit_fingers(obs, params, m)) if ready else () for m in extra_methods}
-        yield IterationFit(obs.k, meas.stamp_ns, obs, None, fits), extra
+        online: tuple = ()
+        if method == "pad" and offline is not None and ready:
+            online, fits = fits, offline_fits(offline, k, obs, params)
+        extra = {m: (offline_fits(offline, k, obs, params) if m == "pad" and offline is not None else
+                     tuple(fit_fingers(obs, params, m))) if ready else () for m in extra_methods}
+        yield IterationFit(obs.k, meas.stamp_ns, obs, None, fits, online), extra
+
+
+def offline_fits(offline: OfflineCurvatures, k: int, obs: Observation, params: ControllerParams) -> tuple:
+    """Both fingers' offline ``pad`` estimates at measurement ``k`` (its observation ``obs``)."""
+    normals = normals_o(obs)
+    return tuple(usable_radius(offline.fit(k, i, obs.p_mapped_o[i], normals[i]), params.usability, normals[i],
+                               obs.p_mapped_o[i]) for i in range(2))
+
+
+def pad_inputs(measurements: Iterable, params: ControllerParams, hand: HandGeometry,
+               layout: PadLayout) -> OfflineInputs:
+    """What the offline ``pad`` estimate needs of the measurements, in one pass without the
+    perception: each one's readings and its contact (a measurement without contact on a pad
+    is -1; a lost contact or readings further apart than ``max_gap_s`` start the next, as
+    :func:`tactile_cli.controller.perception.perceive` restarts its windows)."""
+    model = pad_model(params.calibration, hand, layout)
+    inputs = OfflineInputs.empty()
+    contact, last, lost = 0, None, False
+    for meas in measurements:
+        in1 = pad_reading(meas.texels1, layout, params.contact_threshold_n)[0]
+        in2 = pad_reading(meas.texels2, layout, params.contact_threshold_n)[0]
+        if not (in1 and in2):
+            inputs.add(model, meas, -1)
+            lost = last is not None
+            continue
+        if last is not None and (lost or (meas.stamp_ns - last) * 1e-9 > params.max_gap_s):
+            contact += 1
+        lost, last = False, meas.stamp_ns
+        inputs.add(model, meas, contact)
+    return inputs
+
+
+def offline_pad(inputs: OfflineInputs, params: ControllerParams) -> OfflineCurvatures:
+    """The offline ``pad`` curvatures of gathered measurements (:func:`pad_inputs`, or ``gather``
+    of :func:`iter_fits`; their hand calibration, hand and pad layout)."""
+    return offline_curvatures(inputs.model, inputs, params.pad_kernel_m)
 
 
 def fit_recording(measurements, params: ControllerParams, hand: HandGeometry, layout: PadLayout,
@@ -82,18 +141,27 @@ def fit_recording(measurements, params: ControllerParams, hand: HandGeometry, la
     """Replay measurements through the controller's perception and fit every iteration (all kept)."""
     if window is not None:
         params = replace(params, window=int(window))
-    method = method or params.fit_method
-    its = tuple(it for it, _ in iter_fits(measurements, params, hand, layout, method))
-    return FitResult(method, params.window, params, its)
+    method = method or params.method
+    gathered = OfflineInputs.empty()
+    its = tuple(it for it, _ in iter_fits(measurements, params, hand, layout, method, gather=gathered))
+    result = FitResult(method, params.window, params, its, gathered)
+    return refit(result, "pad") if method == "pad" else result
 
 
 def refit(result: FitResult, method: str) -> FitResult:
     """``result`` with the circle fits redone by ``method``, reusing its observations.
 
     Identical to ``fit_recording(..., method=method)`` with the same window (the perception,
-    90 % of the cost, does not depend on the fit method), in a tenth of the time.
+    90 % of the cost, does not depend on the fit method), in a tenth of the time. ``pad`` is
+    the offline estimate when the result holds its inputs (as :func:`fit_recording` makes it).
     """
-    its = tuple(replace(it, fits=tuple(fit_fingers(it.obs, result.params, method))) if it.fits else it
+    if method == "pad" and result.pad is not None:
+        offline = offline_pad(result.pad, result.params)
+        its = tuple(replace(it, fits=offline_fits(offline, k, it.obs, result.params),
+                            online=tuple(fit_fingers(it.obs, result.params, "pad")))
+                    if it.fits else it for k, it in enumerate(result.iterations))
+        return replace(result, method=method, iterations=its)
+    its = tuple(replace(it, fits=tuple(fit_fingers(it.obs, result.params, method)), online=()) if it.fits else it
                 for it in result.iterations)
     return replace(result, method=method, iterations=its)
 
@@ -112,11 +180,20 @@ class FitSummary:
     needed: FrictionNeeded = field(default_factory=FrictionNeeded)  # the no-slip check (estimation.noslip)
     #: per finger, the usable fits whose circle is concave (curvature < 0) and convex (> 0)
     signs: list = field(default_factory=lambda: [[0, 0], [0, 0]])
+    #: per pad, the measurements without contact and the times it lost contact (runs of them)
+    contact: ContactRuns = field(default_factory=ContactRuns)
+    #: contact gaps after which the curvature windows restarted
+    restarts: int = 0
 
     def add(self, it: IterationFit) -> None:
         self.n_iterations += 1
+        if it.skipped is not None and it.skipped.termination is Termination.CONTACT_LOST:
+            self.contact.add("pad 1" not in it.skipped.detail, "pad 2" not in it.skipped.detail)
+        elif it.obs is not None:
+            self.contact.add(True, True)
         if it.obs is None:
             return
+        self.restarts += bool(it.obs.restart)
         self.n_usable += 1
         self.needed.add(it.obs.p_w, it.obs.normal_w)
         self.last_points = [len(w) for w in it.obs.windows]
@@ -162,11 +239,12 @@ class FitReport:
 
 def fit_file(path, method: str | None = None, window: int | None = None,
              joint_stiffness_nm_per_rad: tuple[float, float] | None = None, selection: Selection | None = None,
-             on_iteration: Callable[[IterationFit], None] | None = None) -> FitReport:
+             on_iteration: Callable[[IterationFit], None] | None = None, calibration: dict | None = None) -> FitReport:
     """Read a recording and fit it offline, streaming; ``on_iteration`` sees every iteration.
 
     ``joint_stiffness_nm_per_rad`` overrides the hand calibration used for the compliance
-    compensation (a real hand's recording has none; ``inf`` switches it off); ``selection``
+    compensation (a real hand's recording has none; ``inf`` switches it off); ``calibration``
+    (SI values of the pads' calibration fields of :class:`ControllerParams`) the pads'; ``selection``
     says which topics and pads to read and may give the force per count. The metadata's
     assumptions (absent calibration) are the report's first warnings. Raises
     RecordingError (one line naming the file).
@@ -177,9 +255,12 @@ def fit_file(path, method: str | None = None, window: int | None = None,
         params = recorded if window is None else replace(recorded, window=int(window))
         if joint_stiffness_nm_per_rad is not None:
             params = replace(params, joint_stiffness_nm_per_rad=tuple(joint_stiffness_nm_per_rad))
-        method = method or params.fit_method
-        same_settings = (method == recorded.fit_method and params.window == recorded.window
-                         and params.joint_stiffness_nm_per_rad == recorded.joint_stiffness_nm_per_rad
+        given = {k: v for k, v in (calibration or {}).items() if v is not None}
+        if given:
+            params = replace(params, **given)
+        method = method or params.method
+        same_settings = (method == recorded.method and params.window == recorded.window
+                         and params.calibration == recorded.calibration
                          and rec.as_recorded)  # the pads and calibration its controller read
         streams = rec.records({"truth", "steps"} if same_settings else {"truth"})
         truth = streams.get("truth")
@@ -187,7 +268,11 @@ def fit_file(path, method: str | None = None, window: int | None = None,
         others = tuple(m for m in FIT_METHODS if m != method) if truth is not None else ()
         evaluators = {m: Evaluator(params.window) for m in (method, *others)} if truth is not None else {}
         summary = FitSummary(method, params.window, params)
-        for it, extra in iter_fits(rec.measurements(), params, info.hand, info.layout, method, others):
+        offline = None
+        if "pad" in (method, *others):  # the offline pad estimate: a first pass over the measurements
+            with open_recording(path, selection, topics="measurements") as first:
+                offline = offline_pad(pad_inputs(first.measurements(), params, info.hand, info.layout), params)
+        for it, extra in iter_fits(rec.measurements(), params, info.hand, info.layout, method, others, offline):
             summary.add(it)
             if on_iteration is not None:
                 on_iteration(it)
@@ -200,7 +285,8 @@ def fit_file(path, method: str | None = None, window: int | None = None,
                     evaluators[m].add(replace(it, fits=extra[m]), tr)
         online = checker.result() if checker is not None else None
         assumed = [a for a in info.assumptions
-                   if not (joint_stiffness_nm_per_rad is not None and getattr(a, "about", "") == "joint_stiffness")]
+                   if not (joint_stiffness_nm_per_rad is not None and getattr(a, "about", "") == "joint_stiffness")
+                   and not (given and getattr(a, "about", "") == "pad_calibration")]
         warnings = [*assumed, *rec.warnings]
         if summary.concave():
             a, b = rec.pads

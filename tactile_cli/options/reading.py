@@ -3,7 +3,9 @@ recording from a real hand (topics, pads, calibration, stamps).
 
 On the command line or in a reading configuration file (TOML: ``joint_topic``,
 ``tactile_topic``, ``pads = [3, 5]``, ``force_per_count_mn``, ``joint_stiffness = [40, 8]``
-(N m/rad; ``fit`` only) and ``stamps``); the command line's win (:func:`reading`).
+(N m/rad; ``fit`` only), the pads' calibration ``pad_lag_slow_s`` ... ``pad_threshold_counts``
+(:data:`~tactile_cli.estimation.calibration.CALIBRATION_SPECS`; ``fit`` only) and ``stamps``);
+the command line's win (:func:`reading`).
 """
 
 from __future__ import annotations
@@ -13,6 +15,7 @@ from dataclasses import dataclass
 from typing import Any
 
 from ..errors import ParameterError
+from ..estimation.calibration import CALIBRATION_SPECS
 from ..specs import ParamSpec
 from .core import Layers, OptionSet
 
@@ -31,7 +34,10 @@ READING_SPECS = (
               "(none)"),
     ParamSpec("stamps", "stamps", "str", None, "", "pair joint states and tactile frames by their header stamps or "
               "by the times they were logged (for stamps from two clocks)", choices=STAMPS),
+    *(spec for spec in CALIBRATION_SPECS if spec.key != "joint_stiffness"),
 )
+#: the reading options that are hand calibration (``fit`` only)
+CALIBRATION_KEYS = ("joint_stiffness", *(spec.key for spec in CALIBRATION_SPECS if spec.key != "joint_stiffness"))
 
 
 def parse_pads(text) -> tuple[int, int]:
@@ -111,6 +117,14 @@ class Reading:
         return Selection(s.get("joint_topic"), s.get("tactile_topic"), s.get("pads"),
                          Calibration(force_per_count_n=None if per_count is None else per_count * 1e-3),
                          s.get("stamps"))
+
+    @property
+    def pad_calibration(self) -> dict:
+        """The pads' hand calibration given, as SI values of :class:`~tactile_cli.controller.params.ControllerParams`
+        fields (the joints' stiffness apart: ``settings["joint_stiffness"]``)."""
+        by_key = {spec.key: spec for spec in CALIBRATION_SPECS}
+        return {by_key[k].field: by_key[k].to_si(v) for k, v in self.settings.items()
+                if k in by_key and k != "joint_stiffness" and v is not None}
 
 
 def reading(config, given: dict[str, Any]) -> Reading:

@@ -18,6 +18,7 @@ from .metadata import META_HAND, META_RUN, META_SENSOR, status_data
 from .containers import open_source
 from .metadata import decode
 from ..errors import RecordingError
+from ..model.pad import ContactRuns, pad_reading
 from .reader import Selection, open_recording
 from .rosmsgs import is_driver_type
 from .schema import DRIVER_PADS, MATRIX_NAMES, NS, TOPIC_CONTACTS, TOPIC_POSE, V1_MATRIX_NAMES, V1_PADS
@@ -148,7 +149,7 @@ def _topics_only(path, selection, problem: Exception) -> dict:
             "topics": [{"topic": t.name, "type": t.msgtype, "encoding": t.encoding,
                         "count": log[t.name].n if t.name in log else 0,
                         "rate_hz": log[t.name].rate_hz() if t.name in log else None} for t in src.topics.values()],
-            "joint_states": None, "tactile": None, "samples": None, "loaded_matrices": {}, "pads": None,
+            "joint_states": None, "tactile": None, "samples": None, "contact": None, "loaded_matrices": {}, "pads": None,
             "default_pads": list(DRIVER_PADS), "calibration": _calibration(meta, info, selection),
             "assumptions": [str(a) for a in info.assumptions],
             "truth": TOPIC_POSE in src.topics and TOPIC_CONTACTS in src.topics,
@@ -162,8 +163,11 @@ def _describe(path, selection: Selection | None) -> dict:
     with open_recording(path, selection, topics="measurements", tap=tap) as rec:
         tap.bind(rec)
         samples = _Times()
+        contact = ContactRuns()
+        layout, threshold = rec.info.layout, rec.info.controller.contact_threshold_n
         for m in rec.measurements():
             samples.add(m.stamp_ns)
+            contact.add(pad_reading(m.texels1, layout, threshold)[0], pad_reading(m.texels2, layout, threshold)[0])
         src = rec.source
         all_log = [t for t in tap.log.values() if t.n]
         start = min((t.first for t in all_log), default=None)
@@ -193,6 +197,8 @@ def _describe(path, selection: Selection | None) -> dict:
             "tactile": {"topic": rec.tactile_topic, "frames": tap.frames.n, "rate_hz": tap.frames.rate_hz(),
                         "period_ms": tap.frames.period_ms()},
             "samples": {"paired": samples.n, "rule": stats["rule"], "rate_hz": samples.rate_hz()},
+            "contact": {"lost_samples": list(contact.lost), "liftoffs": list(contact.liftoffs),
+                        "text": contact.text()},
             "loaded_matrices": loads,
             "pads": {"matrices": list(rec.pads), "source": _pads_source(rec)},
             "default_pads": list(DRIVER_PADS),

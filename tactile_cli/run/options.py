@@ -40,7 +40,9 @@ from ..errors import ObjectError, ParameterError
 from .grasp import grasp_pose
 from ..model.objects import DEFAULT_CORNER_RADIUS_M, DEFAULTS as OBJECT_DEFAULTS, make_object
 from ..controller.params import CONTROLLER_SPECS, ControllerParams
+from ..estimation.calibration import CALIBRATION_SPECS
 from ..options.core import Layers, OptionSet, merge  # noqa: F401 (merge: of this module too)
+from ..options.reading import parse_stiffness
 from ..specs import ParamSpec, apply_specs
 from ..plant.profiles import DEFAULT_PROFILE, NAMES as PLANT_PROFILES, PROFILES, spec_union
 
@@ -69,7 +71,8 @@ PROFILE_IN_TABLE = "profile"
 COMMAND_LINE_ONLY = ("output", "force", "quiet", "config")
 #: the run options: a config file's, a grid's, the command line's
 RUN = OptionSet((*RUN_SPECS, *CONTROLLER_SPECS), tables=TABLES, table_aliases={f"plant.{PROFILE_IN_TABLE}": "plant"},
-                command_line_only=COMMAND_LINE_ONLY, section="simulate")
+                command_line_only=COMMAND_LINE_ONLY, section="simulate",
+                parsers={"joint_stiffness": parse_stiffness})
 SPECS: dict[str, ParamSpec] = RUN.specs
 
 
@@ -109,6 +112,9 @@ def defaults() -> dict[str, Any]:
            "protocol": format_protocol(PAPER_PROTOCOL), "gravity": True, "max_iterations": limit, "seed": 0,
            "plant": DEFAULT_PROFILE}
     out.update(ControllerParams().to_paper_units())
+    out["fit_method"] = "the one that measures best on the plant: pad on sdh2, rolling on ideal"
+    for spec in CALIBRATION_SPECS:  # the hand calibration: the simulated hand's nominal figures
+        out[spec.key] = "the plant's nominal"
     return out
 
 

@@ -16,6 +16,7 @@ import math
 from dataclasses import asdict
 from typing import Callable
 
+from ..estimation.padrolling import interval
 from ..offline.fit import FitReport, FitSummary
 from .formats import clean, dumps, fmt
 
@@ -23,12 +24,37 @@ from .formats import clean, dumps, fmt
 def _fit_entry(finger: int, est) -> dict:
     fit, r, why = est.fit, est.radius_m, est.why
     radius = abs(r) if r is not None else (fit.radius_m if fit.ok else math.nan)
+    low, high = interval(fit)
     return {"finger": finger + 1, "ok": bool(fit.ok), "used": r is not None,
             "radius_m": radius, "curvature_per_m": fit.curvature_per_m,
             "center_o_m": fit.center_m if fit.ok else [math.nan, math.nan],
             "rms_m": fit.rms_m, "curvature_std_per_m": fit.curvature_std_per_m,
+            "curvature_low_per_m": low, "curvature_high_per_m": high,
             "arc_span_rad": fit.arc_span_rad, "points": fit.n_points,
             "reason": fit.reason if not fit.ok else why}
+
+
+def radius_interval(curvature_low: float, curvature_high: float) -> tuple[float, float]:
+    """The radii (m) of a curvature interval of one sign, (smallest, largest); the largest is
+    inf when the interval reaches a flat face (nan, nan when it spans both signs or is unknown)."""
+    if not (math.isfinite(curvature_low) and math.isfinite(curvature_high)):
+        return math.nan, math.nan
+    if curvature_low > 0:
+        return 1.0 / curvature_high, 1.0 / curvature_low
+    if curvature_high < 0:
+        return 1.0 / -curvature_low, 1.0 / -curvature_high
+    return (1.0 / max(abs(curvature_low), abs(curvature_high)), math.inf) if (curvature_low == 0 or
+                                                                            curvature_high == 0) else (math.nan,
+                                                                                                       math.nan)
+
+
+def contact_text(result: FitSummary) -> str:
+    """What the summary line says of the contact: each pad's lift-offs (and how many
+    measurements it was off) and the windows' restarts; "" when the contact never broke."""
+    parts = [result.contact.text("measurement")] if any(result.contact.liftoffs) else []
+    if result.restarts:
+        parts.append(f"curvature windows restarted {result.restarts} time{'s' if result.restarts != 1 else ''}")
+    return "; ".join(parts)
 
 
 def iteration_record(it) -> dict:
@@ -53,9 +79,12 @@ def finger_summary(result: FitSummary, finger: int) -> dict:
     fit, k = result.last_usable(finger)
     if fit is None:
         return {"finger": finger + 1, "radius_m": None, "curvature_per_m": None,
-                "center_o_m": [None, None], "points": result.last_points[finger], "fit_iteration": None}
+                "center_o_m": [None, None], "points": result.last_points[finger], "fit_iteration": None,
+                "curvature_low_per_m": None, "curvature_high_per_m": None}
+    low, high = interval(fit)
     return {"finger": finger + 1, "radius_m": fit.radius_m, "curvature_per_m": fit.curvature_per_m,
-            "center_o_m": fit.center_m, "points": fit.n_points, "fit_iteration": k}
+            "center_o_m": fit.center_m, "points": fit.n_points, "fit_iteration": k,
+            "curvature_low_per_m": low, "curvature_high_per_m": high}
 
 
 def fit_to_dict(report: FitReport) -> dict:
@@ -64,6 +93,9 @@ def fit_to_dict(report: FitReport) -> dict:
     r = report.result
     out = {"file": str(report.path), "method": r.method, "window": r.window,
            "fingers": [finger_summary(r, i) for i in range(2)], "friction_needed": r.friction_needed,
+           "contact": {"lost_measurements": list(r.contact.lost), "liftoffs": list(r.contact.liftoffs),
+                       "restarts": r.restarts,
+                       "text": contact_text(r)},
            "warnings": list(report.warnings)}
     if report.truth is not None:
         out["truth"] = _evaluation(report.truth)
@@ -94,7 +126,7 @@ def _csv_row(rec: dict) -> dict:
     for i in (1, 2):
         f = fits.get(i, {})
         for key in ("ok", "used", "radius_m", "curvature_per_m", "rms_m", "curvature_std_per_m", "points",
-                    "reason"):
+                    "reason", "curvature_low_per_m", "curvature_high_per_m"):
             row[f"f{i}_{key}"] = f.get(key)
         row[f"f{i}_center_o_x_m"], row[f"f{i}_center_o_y_m"] = f.get("center_o_m", [None, None])
     return row
@@ -104,17 +136,21 @@ def format_fit_table(report: FitReport) -> str:
     """Human-readable summary: last circles (mm), online check, per-method scores against truth."""
     r = report.result
     usable = r.n_usable
+    contact = contact_text(r)
     lines = [f"{report.path.name}: {r.n_iterations} iterations ({usable} usable), "
-             f"method {r.method}, window m = {r.window}", "",
-             "finger  last usable fit  radius [mm]  curvature [1/m]  centre in O [mm]    points"]
+             f"method {r.method}, window m = {r.window}" + (f"; {contact}" if contact else ""), "",
+             "finger  last usable fit  radius [mm]  curvature [1/m]  95 % interval [1/m]  centre in O [mm]    points"]
     for i in range(2):
         f = finger_summary(r, i)
         if f["radius_m"] is None:
-            lines.append(f"{i + 1:6d}  none             {'-':>11}  {'-':>15}  {'-':>16}  {f['points']:8d}")
+            lines.append(f"{i + 1:6d}  none             {'-':>11}  {'-':>15}  {'-':>19}  {'-':>16}  {f['points']:8d}")
             continue
         cx, cy = (v * 1e3 for v in f["center_o_m"])
+        low, high = f["curvature_low_per_m"], f["curvature_high_per_m"]
+        band = f"{low:.1f} ... {high:.1f}" if math.isfinite(low) and math.isfinite(high) else "-"
         lines.append(f"{i + 1:6d}  iteration {f['fit_iteration']:<5d}  {fmt(f['radius_m'], '11.2f', 1e3)}"
-                     f"  {fmt(f['curvature_per_m'], '15.2f')}  {f'({cx:.2f}, {cy:.2f})':>16}  {f['points']:8d}")
+                     f"  {fmt(f['curvature_per_m'], '15.2f')}  {band:>19}  {f'({cx:.2f}, {cy:.2f})':>16}"
+                     f"  {f['points']:8d}")
     mu = r.friction_needed
     if mu == mu:
         lines += ["", f"no-slip check: the contacts needed mu >= {mu:.2f} (the contact line up to "
@@ -133,14 +169,16 @@ def format_fit_table(report: FitReport) -> str:
     if report.methods:
         t = report.truth
         lines += ["", "against /truth (median |k_fit - k_true| / k_true over the fitted iterations; "
-                      "usable = share the controller could use):",
-                  "method       curv. err f1  curv. err f2  usable f1  usable f2"]
+                      "usable = share the controller could use; 95 % cover = share of the usable fits whose 95 % "
+                      "interval holds the truth):",
+                  "method       curv. err f1  curv. err f2  usable f1  usable f2  95 % cover f1  f2"]
         for m, ev in report.methods.items():
             c = ev.curvature
             mark = " *" if m == r.method else "  "
             lines.append(f"{m:<10}{mark}  {fmt(c[0].median_rel_error, '11.1%')}  "
                          f"{fmt(c[1].median_rel_error, '12.1%')}  "
-                         f"{fmt(c[0].usable_share, '9.0%')}  {fmt(c[1].usable_share, '9.0%')}")
+                         f"{fmt(c[0].usable_share, '9.0%')}  {fmt(c[1].usable_share, '9.0%')}"
+                         f"  {fmt(c[0].coverage, '13.0%')}  {fmt(c[1].coverage, '3.0%')}")
         mapped = t.mapped_rms_mm
         lines += [f"(* = this fit) mapped-point RMS: f1 {fmt(mapped[0], '.3f')} mm, f2 {fmt(mapped[1], '.3f')} mm",
                   f"gamma RMS: {r.params.estimator} estimator {fmt(t.gamma_rms_deg, '.3f')} deg, "

@@ -61,7 +61,9 @@ def _samples_lines(d: dict) -> list[str]:
     rule = {"as recorded": "each frame as this tool paired it online",
             "nearest": "equal stamps, else the nearest frame within half a frame period"}.get(samples["rule"],
                                                                                                samples["rule"])
-    lines.append(f"samples      {samples['paired']} at {_rate(samples['rate_hz'])} ({rule})")
+    contact = (d.get("contact") or {}).get("text")
+    lines.append(f"samples      {samples['paired']} at {_rate(samples['rate_hz'])} ({rule})"
+                 + (f"; {contact}" if contact else ""))
     lines.append("matrices     id  what            cells   frames with load  max count")
     for mid, m in d["loaded_matrices"].items():
         mark = " <- pad" if int(mid) in d["pads"]["matrices"] else ""

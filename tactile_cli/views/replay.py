@@ -39,6 +39,8 @@ Entity paths (units m, N, mm for radii, degrees for angles in the plots):
                                minus its first value), ``paper`` Eq. (2) (hidden), degrees
 ``series/radius/*``            ``f1``, ``f2`` fitted radius used (mm, NaN = none);
                                ``true_f1``, ``true_f2`` true local radius (points, mm)
+``series/curvature/*``         ``f1``, ``f2`` curvature used (1/m) with its 95 % interval
+                               ``f1_low`` ... ``f2_high``; ``true_f1``, ``true_f2`` (points)
 ``series/mode/*``              ``segment``, ``use_curvatures``, ``stage``
 ``events/segments``            a text log entry at each segment start and end
 ``events/notes``               the controller's notes (fallbacks), DEBUG level
@@ -155,12 +157,21 @@ _SERIES_STYLE = {
     "series/radius/f2": ("f2 fitted", FINGER_COLORS[1]),
     "series/radius/true_f1": ("f1 true", FINGER_COLORS[0] // 2 + 60),
     "series/radius/true_f2": ("f2 true", FINGER_COLORS[1] // 2 + 60),
+    "series/curvature/f1": ("f1 curvature", FINGER_COLORS[0]),
+    "series/curvature/f2": ("f2 curvature", FINGER_COLORS[1]),
+    "series/curvature/f1_low": ("f1 95 % low", FINGER_COLORS[0] // 2 + 100),
+    "series/curvature/f1_high": ("f1 95 % high", FINGER_COLORS[0] // 2 + 100),
+    "series/curvature/f2_low": ("f2 95 % low", FINGER_COLORS[1] // 2 + 100),
+    "series/curvature/f2_high": ("f2 95 % high", FINGER_COLORS[1] // 2 + 100),
+    "series/curvature/true_f1": ("f1 true", FINGER_COLORS[0] // 2 + 60),
+    "series/curvature/true_f2": ("f2 true", FINGER_COLORS[1] // 2 + 60),
     "series/mode/segment": ("segment", MAIN),
     "series/mode/use_curvatures": ("use_curvatures", [200, 0, 200]),
     "series/mode/stage": ("stage (1 = local curvatures)", [30, 170, 60]),
 }
 _HIDDEN_SERIES = {"series/gamma/paper"}
-_POINT_SERIES = {"series/radius/true_f1", "series/radius/true_f2"}
+_POINT_SERIES = {"series/radius/true_f1", "series/radius/true_f2", "series/curvature/true_f1",
+                 "series/curvature/true_f2"}
 
 
 def _send_series(rec, path: str, index: list, values) -> None:
@@ -367,6 +378,28 @@ def _log_truth_series(rec, recording, tl: _Timeline) -> None:
             _send_series(rec, f"series/radius/true_f{i + 1}", tl.columns(stamps[ok]), radius[ok, i] * 1e3)
 
 
+def _log_curvature_intervals(rec, recording, fit_result, tl: _Timeline) -> None:
+    """The used curvature of each finger and its 95 % interval (the offline fits' with a
+    ``fit_result``, else the controller's), and the true curvature."""
+    from .replay_data import curvature_intervals
+
+    series = curvature_intervals(recording, fit_result)
+    if series is not None:
+        stamps, values = series
+        idx = tl.columns(stamps)
+        for i in range(2):
+            for j, name in enumerate(("", "_low", "_high")):
+                _send_series(rec, f"series/curvature/f{i + 1}{name}", idx, values[:, i, j])
+    truth = recording.truth
+    if truth:
+        stamps = np.array([t.stamp_ns for t in truth], dtype=np.int64)
+        radius = np.array([t.contact_radius_m for t in truth])
+        for i in range(2):
+            ok = np.isfinite(radius[:, i]) & (radius[:, i] > 0)
+            if ok.any():
+                _send_series(rec, f"series/curvature/true_f{i + 1}", tl.columns(stamps[ok]), 1.0 / radius[ok, i])
+
+
 def log_recording(rec: rr.RecordingStream, recording, fit_result=None, calibration=None) -> None:
     """Log everything of ``recording`` to ``rec`` (see the module docstring for the paths).
 
@@ -391,3 +424,4 @@ def log_recording(rec: rr.RecordingStream, recording, fit_result=None, calibrati
     if circles is not None:
         _log_circles(rec, circles, tl)
     _log_truth_series(rec, recording, tl)
+    _log_curvature_intervals(rec, recording, fit_result, tl)

@@ -106,3 +106,29 @@ def offline_circles(fit_result) -> Circles:
 
 def closed(points: np.ndarray) -> np.ndarray:
     return np.concatenate([points, points[:1]])
+
+
+def curvature_intervals(recording, fit_result) -> tuple[np.ndarray, np.ndarray] | None:
+    """(stamps (n,), values (n, 2, 3)): per iteration and finger the used curvature (1/m) and
+    its 95 % interval (low, high), nan where none was used; the offline fits' with a
+    ``fit_result``, else the controller's (``StepRecord.fits``); None when there are none."""
+    from ..estimation.padrolling import Z95
+
+    if fit_result is not None:
+        its = fit_result.iterations
+        values = np.full((len(its), 2, 3), np.nan)
+        for k, it in enumerate(its):
+            for i, est in enumerate(it.fits):
+                if est.radius_m is not None:  # the signed curvature used, +- 1.96 of its standard deviation
+                    kappa, half = 1.0 / est.radius_m, Z95 * float(est.fit.curvature_std_per_m)
+                    values[k, i] = (kappa, kappa - half, kappa + half)
+        return np.array([it.stamp_ns for it in its], dtype=np.int64), values
+    steps = recording.steps
+    if not steps:
+        return None
+    values = np.full((len(steps), 2, 3), np.nan)
+    for k, s in enumerate(steps):
+        for i, f in enumerate(s.fits):
+            if f.used:
+                values[k, i] = (f.curvature_per_m, f.curvature_low_per_m, f.curvature_high_per_m)
+    return np.array([s.stamp_ns for s in steps], dtype=np.int64), values
