@@ -26,7 +26,7 @@ import numpy as np
 from .algebraic import fit_hyper
 from .circle import CircleFit
 from .geometric import fit_geometric
-from .refusal import normal_turn, refuse_short_arc
+from .refusal import normal_turn, refuse_short_arc, turn_side
 from .rolling import fit_normal_rate, fit_normal_rate_pair
 from .tangent import fit_tangent
 
@@ -158,7 +158,8 @@ def estimate_curvature(method: str, finger: int, points_o, normal_window, contac
     else:
         # contact_std_m=None: the contact is the newest (noisy) mapped point; count its error
         fit = fit_circle(points_o, method, contact_m=contact_o, normal=normal_o, contact_std_m=None)
-        fit = refuse_short_arc(fit, points_o, normal_turn_rad=normal_turn(normal_window))
+        fit = refuse_short_arc(fit, points_o, normal_turn_rad=normal_turn(normal_window),
+                               convex=turn_side(normal_window, finger), contact=contact_o, normal=normal_o)
     return usable_radius(fit, rule, normal_o, contact_o)
 
 

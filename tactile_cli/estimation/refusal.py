@@ -17,7 +17,9 @@ refuses such a fit, with the figures in its reason, by two tests:
 * **turn**: with the pad normal's turn relative to the object over the same window (the
   rolling estimate's data, from the joints), the angle the circle subtends over the chord,
   ``|k| L``, must agree with it within ``turn_tolerance`` of it: a mapped path that is smooth
-  but bent by the mapping's systematic errors passes the first test and fails this one.
+  but bent by the mapping's systematic errors passes the first test and fails this one;
+* **side**: with the rolling estimate's sign (the normal turns as on a convex or a concave
+  surface), the circle's centre must lie on that side of the contact.
 
 Independent of the fit's own linearised uncertainty. SI units.
 """
@@ -58,14 +60,24 @@ def orthogonal_residuals(fit: CircleFit, points) -> np.ndarray:
 
 
 def refuse_short_arc(fit: CircleFit, points, z: float = 1.96, normal_turn_rad: float | None = None,
-                     turn_tolerance: float = TURN_TOLERANCE) -> CircleFit:
+                     turn_tolerance: float = TURN_TOLERANCE, convex: bool | None = None, contact=None,
+                     normal=None) -> CircleFit:
     """``fit`` unchanged, or a failure value whose reason says why the arc is too short.
 
     ``normal_turn_rad``: how far the pad normal turned relative to the object over the
-    window (None: the turn test is not made).
+    window (None: the turn test is not made); ``convex``: whether it turned as on a convex
+    surface (None: the side test is not made), with the ``contact`` and its inward
+    ``normal`` that say on which side the circle's centre is.
     """
     if not fit.ok:
         return fit
+    if convex is not None and contact is not None and normal is not None and fit.curvature_per_m != 0:
+        k = float(fit.curvature_per_m)
+        if fit.method != "tangent":  # a free fit's curvature is >= 0: its side is where its centre is
+            k = math.copysign(k, float((fit.center_m - np.asarray(contact, dtype=float)) @ np.asarray(normal, float)))
+        if (k > 0) != convex:
+            return failure(fit.method, f"circle {'convex' if k > 0 else 'concave'} where the pad normal turns as on "
+                                       f"a {'convex' if convex else 'concave'} surface", fit.n_points)
     pts = np.asarray(points, dtype=float)
     n = np.asarray(fit.normal, dtype=float)
     t = np.array((-n[1], n[0]))
@@ -86,6 +98,22 @@ def refuse_short_arc(fit: CircleFit, points, z: float = 1.96, normal_turn_rad: f
     return fit
 
 
+def turn_side(normal_window, finger: int) -> bool | None:
+    """Whether the pad normal turns as on a convex surface over a window of rows ``(s_m, phi_rad)``
+    (the sign of the rolling estimate, ``-sign d(phi)/ds``); None when it cannot say (fewer than 3
+    rows, no rolling)."""
+    w = np.asarray(normal_window, dtype=float)
+    if w.ndim != 2 or len(w) < 3 or not np.isfinite(w).all():
+        return None
+    sc = w[:, 0] - w[:, 0].mean()
+    sxx = float(sc @ sc)
+    if not sxx > 0:
+        return None
+    slope = float(sc @ (w[:, 1] - w[:, 1].mean())) / sxx
+    sign = -1.0 if finger == 0 else 1.0  # -FINGER_SIGN (tactile_cli.model.hand)
+    return sign * slope > 0 if slope != 0 else None
+
+
 def normal_turn(normal_window) -> float:
     """How far the pad normal turned relative to the object over a window of rows
     ``(s_m, phi_rad)`` (:func:`tactile_cli.estimation.rolling.normal_angle_o`); nan for fewer than 2 rows."""
@@ -96,4 +124,4 @@ def normal_turn(normal_window) -> float:
 
 
 __all__ = ["SAGITTA_SE", "TURN_TOLERANCE", "effective_count", "normal_turn", "orthogonal_residuals",
-           "refuse_short_arc"]
+           "refuse_short_arc", "turn_side"]
