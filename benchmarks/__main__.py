@@ -11,6 +11,7 @@ import sys
 
 BENCHMARKS = {
     "fit": "benchmarks.fit",
+    "curvature": "benchmarks.curvature",
     "sim": "benchmarks.sim",
     "offline": "benchmarks.offline",
     "claim": "benchmarks.claim",

@@ -21,7 +21,7 @@ from dataclasses import dataclass, replace
 import numpy as np
 
 from ..estimation.mapping import map_contacts_floats
-from ..estimation.padrolling import PadState, pad_model, pad_update
+from ..estimation.padrolling import PadState, pad_model, pad_update, restarted
 from ..estimation.rolling import normal_angle_o, rolling_increment_floats
 from ..estimation.window import push_window
 from ..model.geometry import sum2
@@ -188,7 +188,7 @@ def perceive(state: ControllerState, meas: Measurement, params: ControllerParams
                        f"readings {gap_s:.2f} s apart") + ": curvature windows restarted"
             contact += 1
             windows_before = normals_before = (_EMPTY, _EMPTY)
-            pad_before = None
+            pad_before = restarted(state.pad)
 
     # object-frame mapping (E6) and the sliding windows (E7)
     if state.initial is None:

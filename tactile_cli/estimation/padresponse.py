@@ -39,6 +39,10 @@ from .calibration import PadResponse, PadStatics
 LOAD_NOISE = 10.0
 #: a row's reading noise (N^2): the texels' noise, mismatch and threshold, about 0.01 N per row
 READING_NOISE = 1e-4
+#: how long the pads are taken to have carried the load at the first frame (s): a grasp settles
+#: for a few seconds before its first reading (the twin's blind grasp: 3-4 s); the stamps' own
+#: origin is no guide (a driver's clock counts from 1970)
+SETTLED_S = 3.0
 
 
 @dataclass(frozen=True)
@@ -78,11 +82,11 @@ class RowModel:
         return self.system[0].shape[0]
 
     def settled(self, reading: np.ndarray, t_s: float) -> np.ndarray:
-        """The state of a load held since time 0 that reads ``reading`` at ``t_s`` (the first
-        frame: the grasp settled before it), (n, rows)."""
+        """The state of a load held for :data:`SETTLED_S` that reads ``reading`` (the first
+        frame, at ``t_s``: the grasp settled before it), (n, rows)."""
         m, out, c = self.system
         r = self.response
-        share = 0.0 if c is None else r.creep_rate_per_s * r.creep_time_s * (1.0 - math.exp(-max(t_s, 0.0) /
+        share = 0.0 if c is None else r.creep_rate_per_s * r.creep_time_s * (1.0 - math.exp(-SETTLED_S /
                                                                                              r.creep_time_s))
         u = np.asarray(reading, dtype=float) / (1.0 + share)
         x = np.empty((self.size, u.size))
@@ -345,5 +349,5 @@ def static_map(statics: PadStatics, layout) -> StaticMap:
     return StaticMap(statics, layout)
 
 
-__all__ = ["FilterState", "LOAD_NOISE", "READING_NOISE", "RowModel", "StaticMap", "barycenter", "filter_start",
+__all__ = ["FilterState", "LOAD_NOISE", "READING_NOISE", "SETTLED_S", "RowModel", "StaticMap", "barycenter", "filter_start",
            "filter_step", "load_at", "row_loads", "smooth_rows", "static_map"]

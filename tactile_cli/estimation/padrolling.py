@@ -33,7 +33,9 @@ hand calibration gives: 10 % per texel is about 4 % per row of six, a local scal
 of that order); the 95 % interval is the curvature +- 1.96 of it.
 
 A contact gap (no contact on a pad, or readings further apart than the controller's
-``max_gap_s``) restarts everything here (:mod:`tactile_cli.controller.perception` says so).
+``max_gap_s``) restarts the curvature (its window, the orientation and phi:
+:mod:`tactile_cli.controller.perception` says so); the pads' response model runs on through it
+(their creep remembers the load before the gap).
 Pure functions of measurements and calibration; SI units.
 """
 
@@ -199,9 +201,19 @@ def _pushed(sums: tuple, i: int, new, last, old, after) -> tuple:
     return sx, sy, sxx, sxy, syy, pxx, pyy, pxy, pyx
 
 
+def restarted(state: PadState | None) -> PadState | None:
+    """The memory after a contact gap: the pads' filter goes on, the curvature starts afresh
+    (:func:`pad_update` takes it as a contact's first reading)."""
+    if state is None or state.filter is None:
+        return None
+    return PadState(state.filter, state.frame_stamp_ns, (), (math.nan, math.nan), 0.0, (), (), (), (), (), 0,
+                    state.force_n)
+
+
 def pad_update(model: PadModel, state: PadState | None, stamp_ns: int, frame_stamp_ns: int, joints,
                texels1, texels2, window: int) -> PadState | None:
-    """The online memory after one measurement in contact (``state`` None: the contact's first).
+    """The online memory after one measurement in contact (``state`` None or
+    :func:`restarted`: the contact's first).
 
     Returns None when the corrected contact coordinate of a pad is not finite (no load left
     after the filter): the caller restarts."""
@@ -222,6 +234,8 @@ def pad_update(model: PadModel, state: PadState | None, stamp_ns: int, frame_sta
         return None
     q = tuple(np.asarray(joints, dtype=float).tolist())
     ql, (psi1, psi2) = model.normal_angles(q, s1, f1, s2, f2)
+    if state is not None and not state.rows:  # the first reading after a gap: the filter went on
+        state = None
     if state is None:
         gamma, psi0 = 0.0, (psi1, psi2)
     else:
@@ -386,10 +400,10 @@ def offline_curvatures(model: PadModel | None, inputs: OfflineInputs, kernel_m: 
     points = np.zeros((n, 2), dtype=int)
     span = np.zeros((n, 2))
     reason = [("no contact", "no contact")] * n
+    at = _smoothed_loads(model, stamps, frames, loads)  # the pads go on through a contact gap: every frame
     for c in sorted(set(contact.tolist()) - {-1}):
         idx = np.flatnonzero(contact == c)
-        at = _smoothed_loads(model, stamps[idx], frames[idx], loads[idx])
-        _contact_angles(model, at, joints[idx], idx, s, phi)
+        _contact_angles(model, at[idx], joints[idx], idx, s, phi)
     t = stamps * 1e-9
     for c in sorted(set(contact.tolist()) - {-1}):
         idx = np.flatnonzero((contact == c) & np.isfinite(s).all(axis=1) & np.isfinite(phi).all(axis=1))
@@ -403,8 +417,9 @@ def offline_curvatures(model: PadModel | None, inputs: OfflineInputs, kernel_m: 
 
 
 def _smoothed_loads(model: PadModel, stamps, frames, loads) -> np.ndarray:
-    """The row loads (m, 26) at the joints' stamps of one contact, from every frame of it."""
-    if model.rows is None:
+    """The row loads (n, 26) at the joints' stamps, from every frame (the pads' response runs on
+    through a lost contact: their creep remembers the load before it)."""
+    if model.rows is None or not len(stamps):
         return loads
     first = np.r_[True, np.diff(frames) > 0]  # each frame once (a frame read twice is one reading)
     return smooth_rows(model.rows, frames[first] * 1e-9, loads[first], np.maximum(stamps, frames[0]) * 1e-9)
@@ -477,4 +492,4 @@ def _kernel_slopes(finger: int, idx, s, phi, t, h: float, kappa, std, points, sp
 
 __all__ = ["MIN_SPAN_M", "OfflineCurvatures", "OfflineInputs", "PadModel", "PadState", "SMOOTH", "SYSTEMATIC_REL",
            "Z95", "interval", "offline_curvatures", "pad_estimates", "pad_failure", "pad_model", "pad_update",
-           "rate_fit"]
+           "rate_fit", "restarted"]
