@@ -50,6 +50,16 @@ def fresh(tmp_path_factory):
     return out
 
 
+_ROLLING = {}
+
+
+def rolling_fit(path) -> dict:
+    """``tactile fit PATH --method rolling --format json`` (made once per file)."""
+    if path not in _ROLLING:
+        _ROLLING[path] = strict_json(invoke("fit", path, "--format", "json", "--method", "rolling").stdout)
+    return _ROLLING[path]
+
+
 def write_driver_like(src: pathlib.Path, dst: pathlib.Path, tactile_offset_ns: int = 2_000_000,
                       pads=(3, 5)) -> int:
     """What a ROS 2 SDH2 driver records: only /joint_states and /tactile_data, no metadata.
@@ -112,8 +122,10 @@ def test_json_keys(ellipse_json):
     assert [f["finger"] for f in j["fingers"]] == [1, 2]
     for f in j["fingers"]:
         assert FINGER_KEYS <= set(f)
-        assert f["radius_m"] > 0 and len(f["center_o_m"]) == 2 and f["points"] == j["window"]
+        # pad offline: the readings its kernel used, every circle fit: the window's mapped points
+        assert f["radius_m"] > 0 and len(f["center_o_m"]) == 2 and f["points"] >= j["window"]
         assert f["curvature_per_m"] == pytest.approx(1 / f["radius_m"])
+        assert f["curvature_low_per_m"] < f["curvature_per_m"] < f["curvature_high_per_m"]
     assert len(j["iterations"]) == len(read_recording(ELLIPSE).measurements)
     for it in j["iterations"]:
         assert set(it) == ITERATION_KEYS
@@ -123,7 +135,8 @@ def test_json_keys(ellipse_json):
     assert set(j["methods"]) == set(FIT_METHODS)
     assert j["methods"][j["method"]] == j["truth"]
     assert {"gamma_rms_deg", "gamma_paper_rms_deg", "mapped_rms_mm", "curvature"} <= set(j["truth"])
-    assert j["method"] == "rolling" and j["window"] == 30 and j["file"].endswith("ellipse.mcap")
+    assert j["method"] == "pad" and j["window"] == 30 and j["file"].endswith("ellipse.mcap")  # the sdh2 default
+    assert j["contact"] == {"lost_measurements": [0, 0], "liftoffs": [0, 0], "restarts": 0, "text": ""}
 
 
 def test_csv_one_row_per_iteration():
@@ -137,7 +150,7 @@ def test_csv_one_row_per_iteration():
 
 def test_window_and_method_change_the_result(ellipse_json):
     base = ellipse_json["fingers"]
-    w = strict_json(invoke("fit", ELLIPSE, "--format", "json", "--window", "12").stdout)
+    w = strict_json(invoke("fit", ELLIPSE, "--format", "json", "--window", "12", "--method", "rolling").stdout)
     g = strict_json(invoke("fit", ELLIPSE, "--format", "json", "--method", "geometric").stdout)
     assert w["window"] == 12 and g["method"] == "geometric"
     assert w["fingers"][0]["points"] == 12
@@ -188,8 +201,11 @@ def test_recording_with_only_joints_and_texels(tmp_path, ellipse_json):
     j = strict_json(result.stdout)
     assert len(j["iterations"]) == n
     assert "truth" not in j and "methods" not in j and "online_check" not in j
-    # same joints and texels, SDH2 defaults = the sample's parameters: the same circles
-    for a, b in zip(j["fingers"], ellipse_json["fingers"]):
+    # same joints and texels, SDH2 defaults = the sample's parameters: the same circles (of the
+    # rolling estimate: the pad model reads the frames' own stamps, which the driver's clock set)
+    assert j["method"] == "pad"
+    j = strict_json(invoke("fit", path, "--format", "json", "--method", "rolling").stdout)
+    for a, b in zip(j["fingers"], rolling_fit(ELLIPSE)["fingers"]):
         assert a["radius_m"] == pytest.approx(b["radius_m"], rel=1e-12)
     table = invoke("fit", path).stdout
     assert "against /truth" not in table and "online circles" not in table
@@ -205,7 +221,8 @@ def test_pads_that_never_carry_load_name_the_ones_that_do(tmp_path, ellipse_json
     report = invoke("report", path)  # report reads with the same options: the same advice
     assert "matrix 3 never carries load, matrix 1 does" in report.stderr and "(use --pads 1,5)" in report.stderr
     fixed = strict_json(invoke("fit", path, "--format", "json", "--pads", "1,5").stdout)
-    for a, b in zip(fixed["fingers"], ellipse_json["fingers"]):
+    rolling = strict_json(invoke("fit", path, "--format", "json", "--pads", "1,5", "--method", "rolling").stdout)
+    for a, b in zip(rolling["fingers"], rolling_fit(ELLIPSE)["fingers"]):
         assert a["radius_m"] == pytest.approx(b["radius_m"], rel=1e-12)
     config = tmp_path / "hand.toml"
     config.write_text("pads = [1, 5]\n")
@@ -298,7 +315,7 @@ def test_rerun_export(tmp_path, monkeypatch):
     result = invoke("fit", ELLIPSE, "--rerun", out)
     assert result.exit_code == 0, result.output
     (recording, path, fit_result), = calls
-    assert path == out and fit_result.method == "rolling"
+    assert path == out and fit_result.method == "pad"  # the sample's (sdh2) default
     assert len(fit_result.iterations) == len(recording.measurements)
     assert invoke("fit", ELLIPSE, "--rerun", out).exit_code == 2  # exists, no --force
 
@@ -343,9 +360,9 @@ def test_joint_stiffness_override_changes_the_compensation(tmp_path):
     # without the compliance compensation the orientation estimate tracks the truth worse
     assert rigid["truth"]["gamma_rms_deg"] > 2 * base["truth"]["gamma_rms_deg"]
     assert "online_check" not in rigid or rigid["online_check"] is None
-    # the sdh2 sample's compliance is mostly in its pad rubber, which a joint calibration cannot
-    # describe: the default (40, 8) over-compensates its stiffer joints; the override changes the estimate
-    sdh2 = strict_json(invoke("fit", ELLIPSE, "--format", "json", "--joint-stiffness", "400,80").stdout)
+    # the sdh2 sample's joints are stiffer (400, 80: the recorded calibration, its plant's); the
+    # first simulated hand's (40, 8) over-compensates them: the override changes the estimate
+    sdh2 = strict_json(invoke("fit", ELLIPSE, "--format", "json", "--joint-stiffness", "40,8").stdout)
     default = strict_json(invoke("fit", ELLIPSE, "--format", "json").stdout)
     assert sdh2["truth"]["gamma_rms_deg"] != default["truth"]["gamma_rms_deg"]
     bad = CliRunner().invoke(cli, ["fit", str(ELLIPSE), "--joint-stiffness", "40"])

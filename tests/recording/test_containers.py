@@ -27,7 +27,9 @@ def sample():
 
 @pytest.fixture(scope="module")
 def own_fit():
-    return strict_json(invoke("fit", SAMPLE, "--format", "json").stdout)
+    """The sample's own fit by the rolling estimate (which reads no frame stamps: the driver's
+    layout stamps the frames on its own clock, which the pad model reads)."""
+    return strict_json(invoke("fit", SAMPLE, "--method", "rolling", "--format", "json").stdout)
 
 
 @pytest.fixture(scope="module")
@@ -52,7 +54,7 @@ def test_driver_layout_gives_the_same_samples_in_every_container(fixtures, sampl
 
 @pytest.mark.parametrize("container", fx.CONTAINERS)
 def test_fit_gives_the_same_circles_in_every_container(fixtures, own_fit, container):
-    result = invoke("fit", fixtures[container], "--format", "json")
+    result = invoke("fit", fixtures[container], "--method", "rolling", "--format", "json")
     assert result.exit_code == 0, result.output
     j = strict_json(result.stdout)
     assert len(j["iterations"]) == len(own_fit["iterations"])
@@ -60,6 +62,10 @@ def test_fit_gives_the_same_circles_in_every_container(fixtures, own_fit, contai
         assert a["radius_m"] == pytest.approx(b["radius_m"], rel=1e-12)
         assert a["center_o_m"] == pytest.approx(b["center_o_m"], rel=1e-12)
         assert a["points"] == b["points"]
+    default = strict_json(invoke("fit", fixtures[container], "--format", "json").stdout)  # pad: the SDH2's assumed
+    first = strict_json(invoke("fit", fixtures[fx.CONTAINERS[0]], "--format", "json").stdout)
+    assert default["method"] == "pad" and default["fingers"] == first["fingers"]  # every container alike
+    assert any("no hand calibration: assumed the sdh2 twin's nominal pads" in w for w in default["warnings"])
     # no calibration in a driver's recording: said once, on stderr and in the JSON
     assert "no tactile.sensor: assumed the SDH2 DSA 9205 calibration" in result.stderr
     assert result.stderr.count("no tactile.sensor") == 1

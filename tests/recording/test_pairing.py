@@ -82,6 +82,21 @@ def test_nearest_rule_at_unequal_rates(tmp_path, sample, joint_hz, frame_hz):
         == (dropped > 0)
 
 
+def replay(sample, measurements):
+    """The controller's step records of ``measurements`` with the sample's parameters and targets."""
+    from tactile_cli.controller.step import ControllerState, Target, step
+    from tactile_cli.recording import decode
+
+    info = decode(sample.metadata)
+    limit = int(info.run["max_iterations_per_segment"])
+    state, out = ControllerState(), []
+    for meas, recorded in zip(measurements, sample.steps):
+        target = Target(recorded.gamma_target_rad, recorded.use_curvatures, recorded.segment, limit)
+        state, cmd = step(state, meas, target, info.controller, info.hand, info.layout)
+        out.append(cmd.record)
+    return out
+
+
 def _own_frames(sample, rng):
     """The sample's measurements as if each frame had been taken up to 30 ms before its joints."""
     return [dataclasses.replace(m, tactile_stamp_ns=m.stamp_ns - int(rng.integers(0, 30 * MS)))
@@ -93,8 +108,8 @@ def test_own_recording_pairs_as_the_controller_did(tmp_path, sample):
     so fit's online check still agrees (a nearest rule would pair the wrong frames)."""
     ms = _own_frames(sample, np.random.default_rng(1))
     path = tmp_path / "own.mcap"
-    with RecordingWriter(path, metadata=sample.metadata) as w:
-        for m, s, t in zip(ms, sample.steps, sample.truth):
+    with RecordingWriter(path, metadata=sample.metadata) as w:  # the steps of these frames: the pad
+        for m, s, t in zip(ms, replay(sample, ms), sample.truth):  # model reads the frames' stamps
             w.write_measurement(m)
             w.write_step(s)
             w.write_truth(t)

@@ -34,13 +34,13 @@ PNG_MAGIC = b"\x89PNG\r\n\x1a\n"
 
 @pytest.fixture(scope="module")
 def seeds(tmp_path_factory):
-    """Two short runs of one object with different seeds."""
+    """Two short runs of one object with different seeds (long enough to reach stage 2)."""
     folder = tmp_path_factory.mktemp("seeds")
     paths = []
     for seed in (1, 2):
         out = folder / f"circle-{seed}.mcap"
         result = CliRunner().invoke(cli, ["simulate", "--object", "circle", "--seed", str(seed), "--protocol",
-                                          "+2c,0", "-q", "-o", str(out)], catch_exceptions=False)
+                                          "+4c,0", "-q", "-o", str(out)], catch_exceptions=False)
         assert result.exit_code == 0, result.output
         paths.append(out)
     return paths
