@@ -28,6 +28,7 @@ from __future__ import annotations
 import functools
 import math
 from dataclasses import dataclass
+from typing import NamedTuple
 
 import numpy as np
 
@@ -122,6 +123,43 @@ class RowModel:
     def _cache(self) -> dict:
         return {}
 
+    def stationary(self, h: float) -> tuple[np.ndarray, np.ndarray]:
+        """(A, K) of the stationary filter at frame interval ``h`` (s): the state after a frame is
+        ``A x + K z`` (``A = (I - K H) F``, K the gain of the Riccati recursion's fixed point at
+        this interval), cached per 0.1 ms of ``h``."""
+        key = round(max(h, 0.0), 4)
+        cache = self._stationary
+        out = cache.get(key)
+        if out is None:
+            if len(cache) >= 4096:
+                cache.clear()
+            f, q = self.discrete(key)
+            _, o, c = self.system
+            hrow = np.zeros(self.size)
+            hrow[o] = 1.0
+            if c is not None:
+                hrow[c] = 1.0
+            p = self.initial_covariance()
+            gain = np.zeros(self.size)
+            for _ in range(20000):
+                pp = f @ p @ f.T + q
+                ph = pp @ hrow
+                new_gain = ph / (float(hrow @ ph) + self.reading_noise)
+                p = pp - np.outer(new_gain, ph)
+                done = np.allclose(new_gain, gain, rtol=1e-12, atol=1e-15)
+                gain = new_gain
+                if done:
+                    break
+            a = f - np.outer(gain, hrow @ f)
+            a.setflags(write=False)
+            gain.setflags(write=False)
+            out = cache[key] = (a, gain)
+        return out
+
+    @functools.cached_property
+    def _stationary(self) -> dict:
+        return {}
+
 
 def _discrete(m: np.ndarray, load_noise: float, h: float) -> tuple[np.ndarray, np.ndarray]:
     from scipy.linalg import expm  # only when a response is undone
@@ -142,18 +180,29 @@ def _discrete(m: np.ndarray, load_noise: float, h: float) -> tuple[np.ndarray, n
     return f, q
 
 
-@dataclass(frozen=True)
-class FilterState:
-    """The Kalman filter of the row loads after the frame at ``t_s``: state (n, rows), covariance (n, n)."""
+class FilterState(NamedTuple):
+    """The Kalman filter of the row loads after the frame at ``t_s``: state (n, rows), covariance
+    (n, n) (None for the stationary filter)."""
 
     t_s: float
     x: np.ndarray
-    p: np.ndarray
+    p: np.ndarray | None
 
 
 def filter_start(model: RowModel, t_s: float, reading) -> FilterState:
     """The filter at the first frame (a settled load, :meth:`RowModel.settled`)."""
     return FilterState(t_s, model.settled(reading, t_s), model.initial_covariance())
+
+
+def stationary_step(model: RowModel, state: FilterState, t_s: float, reading) -> FilterState:
+    """The online filter after the frame ``reading`` (rows,) taken at ``t_s``: the stationary
+    Kalman filter, whose gain is that of a long run of frames at this interval
+    (:meth:`RowModel.stationary`; the covariance is not carried: ``p`` None). Three array
+    operations per frame, for the controller's step; :func:`filter_step` is the exact one."""
+    a, k = model.stationary(t_s - state.t_s)
+    x = a @ state.x
+    x += np.multiply.outer(k, reading)
+    return FilterState(t_s, x, None)
 
 
 def filter_step(model: RowModel, state: FilterState, t_s: float, reading) -> FilterState:
@@ -350,4 +399,4 @@ def static_map(statics: PadStatics, layout) -> StaticMap:
 
 
 __all__ = ["FilterState", "LOAD_NOISE", "READING_NOISE", "SETTLED_S", "RowModel", "StaticMap", "barycenter", "filter_start",
-           "filter_step", "load_at", "row_loads", "smooth_rows", "static_map"]
+           "filter_step", "load_at", "stationary_step", "row_loads", "smooth_rows", "static_map"]

@@ -44,6 +44,7 @@ from __future__ import annotations
 import functools
 import math
 from dataclasses import dataclass
+from typing import NamedTuple
 
 import numpy as np
 
@@ -52,7 +53,7 @@ from ..model.hand import FINGER_SIGN, HandGeometry, _jacobian_at, contact_w_at, 
 from ..model.pad import PadLayout
 from .calibration import HandCalibration
 from .circle import CircleFit
-from .padresponse import FilterState, RowModel, filter_start, filter_step, load_at, smooth_rows, static_map
+from .padresponse import FilterState, RowModel, filter_start, load_at, smooth_rows, static_map, stationary_step
 from .rolling import rolling_increment_floats
 
 #: readings averaged online (s and phi alike): the filter's estimate alternates with the two or
@@ -79,7 +80,7 @@ class PadModel:
         self.map = static_map(calibration.statics, layout)
         self.stiffness = tuple(float(k) for k in calibration.joint_stiffness_nm_per_rad)
         self.row_s = np.asarray(layout.row_s_m, dtype=float)
-        self.row_s2 = np.concatenate([self.row_s, self.row_s])
+        self._moments = np.stack((self.row_s, np.ones_like(self.row_s)), axis=1)  # (13, 2): s-weighted and plain sums
         self.force_per_count = float(layout.force_per_count_n)
 
     def readings(self, texels1, texels2) -> np.ndarray:
@@ -91,8 +92,7 @@ class PadModel:
     def contacts(self, loads: np.ndarray) -> tuple[float, float, float, float]:
         """(s1, f1, s2, f2) of both pads' row loads (26,): barycenter and static map; s nan
         without load."""
-        w = np.maximum(loads, 0.0).reshape(2, 13)
-        (m1, m2), (t1, t2) = w.dot(self.row_s).tolist(), np.add.reduce(w, axis=1).tolist()
+        (m1, t1), (m2, t2) = np.maximum(loads, 0.0).reshape(2, 13).dot(self._moments).tolist()
         f1, s1 = self.map(t1, m1 / t1) if t1 > 0 else (0.0, math.nan)
         f2, s2 = self.map(t2, m2 / t2) if t2 > 0 else (0.0, math.nan)
         return s1, f1, s2, f2
@@ -120,8 +120,21 @@ class PadModel:
         return tuple(out), (psi[0], psi[1])
 
 
-@functools.lru_cache(maxsize=16)
+_LAST: list = [None, None, None, None]  # the last (calibration, hand, layout, model): the controller's, every step
+
+
 def pad_model(calibration: HandCalibration, hand: HandGeometry, layout: PadLayout) -> PadModel:
+    """The :class:`PadModel` of a calibration on a hand and layout, made once per process."""
+    last = _LAST
+    if last[0] is calibration and last[1] is hand and last[2] is layout:
+        return last[3]
+    model = _pad_model(calibration, hand, layout)
+    last[:] = calibration, hand, layout, model
+    return model
+
+
+@functools.lru_cache(maxsize=16)
+def _pad_model(calibration: HandCalibration, hand: HandGeometry, layout: PadLayout) -> PadModel:
     return PadModel(calibration, hand, layout)
 
 
@@ -132,15 +145,15 @@ def _wrap(a: float) -> float:
 # ------------------------------------------------------------------------------ online
 
 
-@dataclass(frozen=True)
-class PadState:
-    """The online estimate's memory (the controller keeps it in its state; never modified).
+class PadState(NamedTuple):
+    """The online estimate's memory (the controller keeps it in its state; never modified; a
+    named tuple: one is made per iteration).
 
     ``rows`` are the last (smoothed) readings ``(s1, s2, phi1, phi2)``, oldest first, relative
-    to the contact's first (``ref``); ``recent`` the last raw readings (for the smoothing);
-    ``sums`` per finger the window's running sums of x = s, y = phi and their products, with
-    those of consecutive readings (for the residuals' correlation), redone from ``rows``
-    every ``window`` readings (``since``)."""
+    to the contact's first (``ref``), and ``xs`` their s per finger; ``recent`` the last raw
+    readings (for the smoothing); ``sums`` per finger the window's running sums of x = s,
+    y = phi and their products, with those of consecutive readings (for the residuals'
+    correlation), redone from ``rows`` every ``window`` readings (``since``)."""
 
     filter: FilterState | None
     frame_stamp_ns: int
@@ -151,6 +164,7 @@ class PadState:
     recent: tuple
     ref: tuple
     rows: tuple
+    xs: tuple
     sums: tuple
     since: int
     force_n: tuple[float, float]
@@ -206,8 +220,8 @@ def restarted(state: PadState | None) -> PadState | None:
     (:func:`pad_update` takes it as a contact's first reading)."""
     if state is None or state.filter is None:
         return None
-    return PadState(state.filter, state.frame_stamp_ns, (), (math.nan, math.nan), 0.0, (), (), (), (), (), 0,
-                    state.force_n)
+    return PadState(state.filter, state.frame_stamp_ns, (), (math.nan, math.nan), 0.0, (), (), (), (), ((), ()), (),
+                    0, state.force_n)
 
 
 def pad_update(model: PadModel, state: PadState | None, stamp_ns: int, frame_stamp_ns: int, joints,
@@ -225,7 +239,7 @@ def pad_update(model: PadModel, state: PadState | None, stamp_ns: int, frame_sta
         if state is None or state.filter is None:
             filt = filter_start(model.rows, t_frame, loads)
         elif frame_stamp_ns > state.frame_stamp_ns:
-            filt = filter_step(model.rows, state.filter, t_frame, loads)
+            filt = stationary_step(model.rows, state.filter, t_frame, loads)
         else:  # the same frame again (joints read twice before a new frame)
             filt = state.filter
         loads = load_at(filt, t_joint)
@@ -242,18 +256,22 @@ def pad_update(model: PadModel, state: PadState | None, stamp_ns: int, frame_sta
         gamma = state.gamma_rad + rolling_increment_floats(model.hand, state.q_link, ql, state.s, (s1, s2))
         psi0 = state.psi0
     raw = (s1, s2, _wrap(psi1 - psi0[0]) - gamma, _wrap(psi2 - psi0[1]) - gamma)
-    recent = (raw,) if state is None else (*state.recent[-(SMOOTH - 1):], raw)
+    recent = (raw,) if state is None else (*state.recent[1 - SMOOTH:], raw)
     n_recent = len(recent)
-    smooth = tuple(sum(r[j] for r in recent) / n_recent for j in range(4))
-    ref = smooth if state is None else state.ref
-    row = (smooth[0] - ref[0], smooth[1] - ref[1], smooth[2] - ref[2], smooth[3] - ref[3])
+    a, b, c, d = (sum(col) / n_recent for col in zip(*recent))
+    ref = (a, b, c, d) if state is None else state.ref
+    row = (a - ref[0], b - ref[1], c - ref[2], d - ref[3])
     if state is None:
-        rows, since = (row,), 1
+        rows, xs, since = (row,), ((row[0],), (row[1],)), 1
         sums = (_sums(rows, 0), _sums(rows, 1))
     else:
         old_rows = state.rows
         drop = len(old_rows) >= window
-        rows = (*old_rows[1:], row) if drop else (*old_rows, row)
+        (x1, x2) = state.xs
+        if drop:
+            rows, xs = (*old_rows[1:], row), ((*x1[1:], row[0]), (*x2[1:], row[1]))
+        else:
+            rows, xs = (*old_rows, row), ((*x1, row[0]), (*x2, row[1]))
         since = state.since + 1
         if since >= window:  # redo the sums now and then: no rounding drift
             sums, since = (_sums(rows, 0), _sums(rows, 1)), 0
@@ -261,7 +279,7 @@ def pad_update(model: PadModel, state: PadState | None, stamp_ns: int, frame_sta
             last = old_rows[-1]
             old, after = (old_rows[0], old_rows[1] if len(old_rows) > 1 else row) if drop else (None, None)
             sums = (_pushed(state.sums[0], 0, row, last, old, after), _pushed(state.sums[1], 1, row, last, old, after))
-    return PadState(filt, frame_stamp_ns, ql, (s1, s2), gamma, psi0, recent, ref, rows, sums, since, (f1, f2))
+    return PadState(filt, frame_stamp_ns, ql, (s1, s2), gamma, psi0, recent, ref, rows, xs, sums, since, (f1, f2))
 
 
 def _window_fit(state: PadState, i: int, contact_o, normal_o) -> CircleFit:
@@ -270,7 +288,7 @@ def _window_fit(state: PadState, i: int, contact_o, normal_o) -> CircleFit:
     n = len(rows)
     if n < 5:
         return pad_failure("too few points", n)
-    xs = [r[i] for r in rows]
+    xs = state.xs[i]
     span = max(xs) - min(xs)
     if span < MIN_SPAN_M:
         return pad_failure(f"rolled span {span * 1e3:.2f} mm too short", n)
@@ -304,10 +322,21 @@ def rate_fit(finger: int, n: int, span: float, slope: float, sxx: float, sigma: 
     rho = min(max(rho, 0.0), 0.95)
     var = sigma * sigma / sxx * (1.0 + rho) / (1.0 - rho)
     std = math.sqrt(var + (SYSTEMATIC_REL * kappa) ** 2)
-    nx, ny = np.asarray(normal_o, dtype=float).tolist()
+    return CircleFit(True, "", "pad", kappa, _float_array(contact_o), _unit(normal_o), sigma * span / 2, std,
+                     abs(kappa) * span, n)
+
+
+def _float_array(v) -> np.ndarray:
+    """``v`` as a float (2,) array (itself when it is one: the observation's arrays are not modified)."""
+    return v if type(v) is np.ndarray and v.dtype == np.float64 else np.array(v, dtype=float)
+
+
+def _unit(v) -> np.ndarray:
+    """``v`` (2,) scaled to length 1 (itself when it has it)."""
+    v = _float_array(v)
+    nx, ny = v.tolist()
     norm = math.hypot(nx, ny)
-    return CircleFit(True, "", "pad", kappa, np.array(contact_o, dtype=float), np.array((nx / norm, ny / norm)),
-                     sigma * span / 2, std, abs(kappa) * span, n)
+    return v if norm == 1.0 else np.array((nx / norm, ny / norm))
 
 
 def pad_failure(reason: str, n: int) -> CircleFit:
