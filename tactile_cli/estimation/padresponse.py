@@ -27,6 +27,7 @@ from __future__ import annotations
 
 import functools
 import math
+from array import array
 from dataclasses import dataclass
 from typing import NamedTuple
 
@@ -125,8 +126,8 @@ class RowModel:
 
     def stationary(self, h: float) -> tuple[np.ndarray, np.ndarray]:
         """(A, K) of the stationary filter at frame interval ``h`` (s): the state after a frame is
-        ``A x + K z`` (``A = (I - K H) F``, K the gain of the Riccati recursion's fixed point at
-        this interval), cached per 0.1 ms of ``h``."""
+        ``A x + K z`` (``A = (I - K H) F``, K the gain of the Riccati equation's stationary
+        solution at this interval, :func:`stationary_covariance`), cached per 0.1 ms of ``h``."""
         key = round(max(h, 0.0), 4)
         cache = self._stationary
         out = cache.get(key)
@@ -139,17 +140,9 @@ class RowModel:
             hrow[o] = 1.0
             if c is not None:
                 hrow[c] = 1.0
-            p = self.initial_covariance()
-            gain = np.zeros(self.size)
-            for _ in range(20000):
-                pp = f @ p @ f.T + q
-                ph = pp @ hrow
-                new_gain = ph / (float(hrow @ ph) + self.reading_noise)
-                p = pp - np.outer(new_gain, ph)
-                done = np.allclose(new_gain, gain, rtol=1e-12, atol=1e-15)
-                gain = new_gain
-                if done:
-                    break
+            p = stationary_covariance(f, hrow, q, self.reading_noise)  # the prior (predicted) covariance
+            ph = p @ hrow
+            gain = ph / (float(hrow @ ph) + self.reading_noise)
             a = f - np.outer(gain, hrow @ f)
             a.setflags(write=False)
             gain.setflags(write=False)
@@ -161,9 +154,41 @@ class RowModel:
         return {}
 
 
-def _discrete(m: np.ndarray, load_noise: float, h: float) -> tuple[np.ndarray, np.ndarray]:
-    from scipy.linalg import expm  # only when a response is undone
+def expm(a: np.ndarray) -> np.ndarray:
+    """The matrix exponential of a small square matrix: scaling and squaring of its Taylor
+    series (24 terms at a norm <= 0.5: to rounding error)."""
+    norm = float(np.abs(a).sum(axis=0).max())
+    squarings = max(0, int(math.ceil(math.log2(norm))) + 1) if norm > 0.5 else 0
+    b = a / 2.0 ** squarings
+    out = np.eye(len(a))
+    term = np.eye(len(a))
+    for j in range(1, 25):
+        term = term @ b / j
+        out = out + term
+    for _ in range(squarings):
+        out = out @ out
+    return out
 
+
+def stationary_covariance(f: np.ndarray, hrow: np.ndarray, q: np.ndarray, r: float) -> np.ndarray:
+    """The prior covariance P of the filter's stationary state: the solution of the discrete
+    Riccati equation ``P = F P F^T - F P h^T (h P h^T + r)^-1 h P F^T + Q`` (one measurement
+    ``h``), by the structure-preserving doubling algorithm (quadratic convergence: a dozen
+    steps, where iterating the filter would take thousands against the creep's 30 s)."""
+    a = f.T.copy()
+    g = np.outer(hrow, hrow) / r
+    x = q.copy()
+    eye = np.eye(len(f))
+    for _ in range(100):
+        w = np.linalg.inv(eye + g @ x)
+        a, g, new = a @ w @ a, g + a @ w @ g @ a.T, x + a.T @ x @ w @ a
+        if np.allclose(new, x, rtol=1e-14, atol=0.0):
+            return 0.5 * (new + new.T)
+        x = new
+    return 0.5 * (x + x.T)
+
+
+def _discrete(m: np.ndarray, load_noise: float, h: float) -> tuple[np.ndarray, np.ndarray]:
     n = m.shape[0]
     g = np.zeros((n, 1))
     g[1, 0] = 1.0
@@ -319,16 +344,14 @@ class StaticMap:
         self.identity = statics.identity
         if self.identity:
             return
-        from scipy.special import ndtr
-
         cells = layout.mask.sum(axis=1)
         area = layout.pitch_m ** 2
         row_s = layout.row_s_m
         fpc = layout.force_per_count_n
         lo, hi = row_s - layout.pitch_m / 2, row_s + layout.pitch_m / 2
         s0 = np.arange(row_s.min() - layout.pitch_m, row_s.max() + layout.pitch_m + step_m / 2, step_m)
-        share = (ndtr((hi[None, :] - s0[:, None]) / statics.spread_m)
-                 - ndtr((lo[None, :] - s0[:, None]) / statics.spread_m))  # (n_s0, 13)
+        share = (_ndtr((hi[None, :] - s0[:, None]) / statics.spread_m)
+                 - _ndtr((lo[None, :] - s0[:, None]) / statics.spread_m))  # (n_s0, 13)
         forces = np.geomspace(0.05, max_force_n, 100)
         p = forces[:, None, None] * share[None] / cells / area  # (n_f, n_s0, 13) pressure per sensitive cell
         c = statics.gain_counts_per_pa * np.maximum(p - statics.dead_zone_pa, 0.0) + statics.offset_counts
@@ -362,7 +385,7 @@ class StaticMap:
         for j in range(len(s_grid)):
             good = np.isfinite(fr_of[:, j])
             fr = np.maximum.accumulate(fr_of[good, j])
-            keep = np.r_[True, np.diff(fr) > 0]
+            keep = np.concatenate(([True], np.diff(fr) > 0))
             ft = forces[good][keep]
             f_true[j] = np.interp(f_grid, fr[keep], ft)
             s_true[j] = np.interp(f_true[j], ft, s0_of[good, j][keep])
@@ -370,8 +393,8 @@ class StaticMap:
         self.s0, self.ds = float(s_grid[0]), step_m
         self.f0, self.df = float(f_grid[0]), force_step_n
         self.ns, self.nf = len(s_grid), len(f_grid)
-        self._f = f_true.ravel().tolist()  # floats: the lookup is plain Python
-        self._s = s_true.ravel().tolist()
+        self._f = array("d", f_true.ravel().tobytes())  # floats: the lookup is plain Python
+        self._s = array("d", s_true.ravel().tobytes())
 
     def __call__(self, f_read: float, s_bary: float) -> tuple[float, float]:
         """(true force, contact s0); the reading itself for identity statics or a non-finite one."""
@@ -392,6 +415,12 @@ class StaticMap:
         return w00 * f[k] + w01 * f[k + 1] + w10 * f[k + nf] + w11 * f[k + nf + 1], s0
 
 
+def _ndtr(x: np.ndarray) -> np.ndarray:
+    """The standard normal CDF of each element (math.erfc: no scipy on the controller's path)."""
+    flat = [0.5 * math.erfc(-v / math.sqrt(2.0)) for v in np.asarray(x, dtype=float).ravel().tolist()]
+    return np.array(flat).reshape(np.shape(x))
+
+
 @functools.lru_cache(maxsize=16)
 def static_map(statics: PadStatics, layout) -> StaticMap:
     """:class:`StaticMap` of a calibration and a layout, made once per process."""
@@ -399,4 +428,5 @@ def static_map(statics: PadStatics, layout) -> StaticMap:
 
 
 __all__ = ["FilterState", "LOAD_NOISE", "READING_NOISE", "SETTLED_S", "RowModel", "StaticMap", "barycenter", "filter_start",
-           "filter_step", "load_at", "stationary_step", "row_loads", "smooth_rows", "static_map"]
+           "filter_step", "load_at", "expm", "row_loads", "smooth_rows", "static_map", "stationary_covariance",
+           "stationary_step"]
