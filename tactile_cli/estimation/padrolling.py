@@ -424,25 +424,37 @@ def offline_curvatures(model: PadModel | None, inputs: OfflineInputs, kernel_m: 
     joints = np.asarray(inputs.joints, dtype=float).reshape(n, 4)
     s = np.full((n, 2), math.nan)
     phi = np.full((n, 2), math.nan)
-    kappa = np.full((n, 2), math.nan)
-    std = np.full((n, 2), math.nan)
-    points = np.zeros((n, 2), dtype=int)
-    span = np.zeros((n, 2))
     reason = [("no contact", "no contact")] * n
     at = _smoothed_loads(model, stamps, frames, loads)  # the pads go on through a contact gap: every frame
     for c in sorted(set(contact.tolist()) - {-1}):
         idx = np.flatnonzero(contact == c)
         _contact_angles(model, at[idx], joints[idx], idx, s, phi)
-    t = stamps * 1e-9
-    for c in sorted(set(contact.tolist()) - {-1}):
-        idx = np.flatnonzero((contact == c) & np.isfinite(s).all(axis=1) & np.isfinite(phi).all(axis=1))
-        for i in range(2):
-            _kernel_slopes(i, idx, s[:, i], phi[:, i], t, kernel_m, kappa[:, i], std[:, i], points[:, i], span[:, i])
+    kappa, std, points, span = kernel_curvatures(s, phi, stamps * 1e-9, contact, kernel_m)
     for k in range(n):
         if contact[k] >= 0 and not np.isfinite(kappa[k]).all():
             reason[k] = tuple("too few points" if points[k, i] < 8 else "rolled span too short"
                               if not math.isfinite(kappa[k, i]) else "" for i in range(2))
     return OfflineCurvatures(kappa, std, points, span, tuple(reason))
+
+
+def kernel_curvatures(s, phi, t, contact, kernel_m: float):
+    """The offline curvature of every reading from its contact's ``(s, phi)`` (the second step
+    of :func:`offline_curvatures`): per reading and finger the local regression of phi on s
+    (Gaussian kernel of half-width ``kernel_m`` in s) with the direction and drift terms.
+
+    ``s``, ``phi`` (n, 2), ``t`` (n,) seconds, ``contact`` (n,) the contact of each reading
+    (-1: none). Returns (kappa, std, points, span), each (n, 2) (nan / 0 where none).
+    """
+    s, phi, t = np.asarray(s, dtype=float), np.asarray(phi, dtype=float), np.asarray(t, dtype=float)
+    contact = np.asarray(contact, dtype=int)
+    n = len(t)
+    kappa, std = np.full((n, 2), math.nan), np.full((n, 2), math.nan)
+    points, span = np.zeros((n, 2), dtype=int), np.zeros((n, 2))
+    for c in sorted(set(contact.tolist()) - {-1}):
+        idx = np.flatnonzero((contact == c) & np.isfinite(s).all(axis=1) & np.isfinite(phi).all(axis=1))
+        for i in range(2):
+            _kernel_slopes(i, idx, s[:, i], phi[:, i], t, kernel_m, kappa[:, i], std[:, i], points[:, i], span[:, i])
+    return kappa, std, points, span
 
 
 def _smoothed_loads(model: PadModel, stamps, frames, loads) -> np.ndarray:
@@ -520,5 +532,5 @@ def _kernel_slopes(finger: int, idx, s, phi, t, h: float, kappa, std, points, sp
 
 
 __all__ = ["MIN_SPAN_M", "OfflineCurvatures", "OfflineInputs", "PadModel", "PadState", "SMOOTH", "SYSTEMATIC_REL",
-           "Z95", "interval", "offline_curvatures", "pad_estimates", "pad_failure", "pad_model", "pad_update",
-           "rate_fit", "restarted"]
+           "Z95", "interval", "kernel_curvatures", "offline_curvatures", "pad_estimates", "pad_failure", "pad_model",
+           "pad_update", "rate_fit", "restarted"]

@@ -58,7 +58,9 @@ def make_fit(k: int, finger: int) -> FingerFit:
     return FingerFit(ok=k % 2 == 0, used=True, reason="ok", radius_m=0.03 + k * 1e-3,
                      curvature_per_m=1 / (0.03 + k * 1e-3), center_o_m=np.array([0.01, -k]),
                      center_w_m=np.array([0.033, 0.1 * k]), rms_m=math.nan,
-                     curvature_std_per_m=2.5, arc_span_rad=0.4, n_points=12)
+                     curvature_std_per_m=2.5, arc_span_rad=0.4, n_points=12,
+                     curvature_low_per_m=1 / (0.03 + k * 1e-3) - 4.9, curvature_high_per_m=1 / (0.03 + k * 1e-3) + 4.9,
+                     oracle=k % 3 == 0)
 
 
 def make_step(k: int) -> StepRecord:

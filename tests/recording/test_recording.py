@@ -241,3 +241,27 @@ def test_same_records_give_identical_messages(tmp_path):
         for x, y in zip(getattr(ra, name), getattr(rb, name), strict=True):
             assert_same(x, y)
     assert a.read_bytes() == b.read_bytes()
+
+
+def test_a_step_message_without_the_interval_and_oracle_fields_reads_them_unknown():
+    """A ManipulationStep of format 3 written before the curvature interval and the oracle flag
+    existed: nan and False."""
+    import types
+
+    from tactile_cli.recording import schema
+    from tactile_cli.recording.topics import step_of
+
+    step = make_step(2)
+    fields = {name: getattr(step, name) for name in schema.STEP_SCALARS}
+    fields["termination"] = ""
+    fields.update({name: np.asarray(getattr(step, name)).ravel().tolist() for name in schema.STEP_ARRAYS})
+    fields.update({f"fit_{name}": [getattr(f, name) for f in step.fits] for name in schema.FIT_SCALARS
+                   if name not in ("curvature_low_per_m", "curvature_high_per_m", "oracle")})
+    fields.update({f"fit_{name}": np.concatenate([getattr(f, name) for f in step.fits]).tolist()
+                   for name in schema.FIT_ARRAYS})
+    stamp = types.SimpleNamespace(sec=step.stamp_ns // 10**9, nanosec=step.stamp_ns % 10**9)
+    old = types.SimpleNamespace(header=types.SimpleNamespace(stamp=stamp), **fields)
+    back = step_of(old)
+    assert all(math.isnan(f.curvature_low_per_m) and math.isnan(f.curvature_high_per_m) and not f.oracle
+               for f in back.fits)
+    assert back.fits[1].radius_m == step.fits[1].radius_m
