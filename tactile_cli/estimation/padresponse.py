@@ -153,6 +153,37 @@ class RowModel:
     def _stationary(self) -> dict:
         return {}
 
+    def smoother(self, h: float) -> tuple[np.ndarray, np.ndarray]:
+        """(F, C) of the stationary RTS smoother over a frame interval ``h`` (s): the smoothed
+        state of a frame is ``x_f + C (x_s' - F x_f)`` from its filtered state and the next
+        frame's smoothed one, ``C = P_f F^T P_p^-1`` with the stationary covariances after and
+        before a frame at this interval; cached per 0.1 ms of ``h``."""
+        key = round(max(h, 0.0), 4)
+        cache = self._smoothers
+        out = cache.get(key)
+        if out is None:
+            if len(cache) >= 4096:
+                cache.clear()
+            f, q = self.discrete(key)
+            _, o, c = self.system
+            hrow = np.zeros(self.size)
+            hrow[o] = 1.0
+            if c is not None:
+                hrow[c] = 1.0
+            prior = stationary_covariance(f, hrow, q, self.reading_noise)
+            ph = prior @ hrow
+            posterior = prior - np.outer(ph, ph) / (float(hrow @ ph) + self.reading_noise)
+            predicted = f @ posterior @ f.T + q  # the next frame's prior
+            gain = np.linalg.solve(predicted.T, (posterior @ f.T).T).T
+            f.setflags(write=False)
+            gain.setflags(write=False)
+            out = cache[key] = (f, gain)
+        return out
+
+    @functools.cached_property
+    def _smoothers(self) -> dict:
+        return {}
+
 
 def expm(a: np.ndarray) -> np.ndarray:
     """The matrix exponential of a small square matrix: scaling and squaring of its Taylor

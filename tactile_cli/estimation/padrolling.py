@@ -18,8 +18,9 @@ motion and trails it, which tilts ``d phi / ds`` by tens of percent. This estima
      the last ``window`` iterations of the current contact, s and phi each averaged over the
      last :data:`SMOOTH` readings (the same filter on both: the slope keeps its meaning), the
      response undone by the Kalman filter;
-   * offline (:func:`offline_curvatures`, ``tactile fit``; every frame, past and future): the
-     response undone by the RTS smoother, then at each iteration a local regression of phi on
+   * offline (:func:`offline_curvatures`, ``tactile fit``; past and future frames): the
+     response undone by the RTS smoother (fixed-lag, :data:`SMOOTHER_LAG` frames ahead), then
+     at each iteration a local regression of phi on
      s over every reading of the contact (a Gaussian kernel of half-width ``kernel_m`` in s:
      the contact rolls over the same arc several times), with two nuisance terms, the
      direction of rolling (what the pads' hysteresis and the rest of their lag leave: a shift
@@ -43,6 +44,8 @@ from __future__ import annotations
 
 import functools
 import math
+from array import array
+from collections import deque
 from dataclasses import dataclass
 from typing import NamedTuple
 
@@ -53,7 +56,7 @@ from ..model.hand import FINGER_SIGN, HandGeometry, _jacobian_at, contact_w_at, 
 from ..model.pad import PadLayout
 from .calibration import HandCalibration
 from .circle import CircleFit
-from .padresponse import FilterState, RowModel, filter_start, load_at, smooth_rows, static_map, stationary_step
+from .padresponse import FilterState, RowModel, filter_start, load_at, static_map, stationary_step
 from .rolling import rolling_increment_floats
 
 #: readings averaged online (s and phi alike): the filter's estimate alternates with the two or
@@ -361,80 +364,164 @@ def interval(fit: CircleFit) -> tuple[float, float]:
 # ------------------------------------------------------------------------------ offline
 
 
-@dataclass
+#: frames the offline smoother looks ahead (fixed-lag): past every lag of the pads' response
+#: (tens of ms, a frame per iteration of the SDH2: about 3 s), so that its memory stays bounded
+SMOOTHER_LAG = 40
+
+
 class OfflineInputs:
     """What :func:`offline_curvatures` needs of a recording, gathered one iteration at a time
-    (:meth:`add`): per iteration its stamp, its frame's stamp, the joints, both pads' row
-    loads and its contact (-1: not usable, else the number of the contact it belongs to)."""
+    (:meth:`add`, with its contact: -1 not usable, else the number of the contact it belongs
+    to), in bounded memory but for a few numbers per iteration.
 
-    stamps_ns: list
-    frame_stamps_ns: list
-    joints: list
-    loads: list
-    contact: list
-    model: PadModel | None = None  # the hand calibration, hand and layout they were read with
+    The frames go through the stationary Kalman filter and, :data:`SMOOTHER_LAG` frames later,
+    the stationary RTS smoother (fixed lag); each iteration's row loads at its joints' stamp
+    come from its frame's smoothed state. Its contact coordinates and the normal angles of its
+    contact (the orientation integrated over the contact) are kept, as float32 with the time
+    since the first iteration: 24 bytes an iteration. :meth:`finish` gives the curvatures.
+    """
+
+    def __init__(self):
+        self.model: PadModel | None = None
+        self.n = 0
+        self._s = (array("f"), array("f"))
+        self._phi = (array("f"), array("f"))
+        self._t = array("f")
+        self._contact = array("i")
+        self._t0_ns: int | None = None
+        self._frames: deque = deque()  # (t_s, filtered state, interval to the previous frame)
+        self._pending: deque = deque()  # (index, frame number, stamp s, joints, contact) awaiting their frame
+        self._frame_no = -1
+        self._last_frame_ns: int | None = None
+        self._filter: FilterState | None = None
+        self._angles = None  # (contact, q_link, s, gamma, psi0) of the contact being integrated
 
     @classmethod
     def empty(cls) -> "OfflineInputs":
-        return cls([], [], [], [], [])
+        return cls()
 
     def add(self, model: PadModel, meas, contact: int) -> None:
         self.model = model
-        self.stamps_ns.append(int(meas.stamp_ns))
-        self.frame_stamps_ns.append(int(meas.frame_stamp_ns))
-        self.joints.append(np.asarray(meas.joints_rad, dtype=float))
-        self.loads.append(model.readings(meas.texels1, meas.texels2))
-        self.contact.append(int(contact))
+        if self._t0_ns is None:
+            self._t0_ns = int(meas.stamp_ns)
+        index = self.n
+        self.n += 1
+        for arr in (*self._s, *self._phi):
+            arr.append(math.nan)
+        self._t.append((int(meas.stamp_ns) - self._t0_ns) * 1e-9)
+        self._contact.append(int(contact))
+        loads = model.readings(meas.texels1, meas.texels2)
+        joints = tuple(np.asarray(meas.joints_rad, dtype=float).tolist())
+        if model.rows is None:  # nothing to undo: the reading is the load
+            self._angle(index, loads, joints, int(contact))
+            return
+        frame_ns = int(meas.frame_stamp_ns)
+        if self._last_frame_ns is None or frame_ns > self._last_frame_ns:
+            t_frame = frame_ns * 1e-9
+            if self._filter is None:
+                self._filter, h = filter_start(model.rows, t_frame, loads), 0.0
+            else:
+                h = t_frame - self._filter.t_s
+                self._filter = stationary_step(model.rows, self._filter, t_frame, loads)
+            self._frame_no += 1
+            self._last_frame_ns = frame_ns
+            self._frames.append((t_frame, self._filter.x, h))
+        self._pending.append((index, self._frame_no, max(meas.stamp_ns, self._last_frame_ns) * 1e-9, joints,
+                              int(contact)))
+        while len(self._frames) > SMOOTHER_LAG:
+            self._emit()
+
+    def _emit(self) -> None:
+        """The smoothed state of the oldest frame held (backward over the frames after it),
+        and the pending iterations that read that frame."""
+        frames = self._frames
+        x = frames[-1][1]
+        for j in range(len(frames) - 2, -1, -1):
+            f, c = self.model.rows.smoother(frames[j + 1][2])
+            x = frames[j][1] + c @ (x - f @ frames[j][1])
+        t_frame = frames[0][0]
+        frames.popleft()
+        number = self._frame_no - len(frames)  # the emitted frame's number
+        while self._pending and self._pending[0][1] <= number:
+            index, _, t_joint, joints, contact = self._pending.popleft()
+            self._angle(index, x[0] + (t_joint - t_frame) * x[1], joints, contact)
+
+    def _angle(self, index: int, loads, joints, contact: int) -> None:
+        """s and phi of one iteration (the orientation integrated over its contact)."""
+        if contact < 0:
+            return
+        model = self.model
+        s1, f1, s2, f2 = model.contacts(loads)
+        if not (math.isfinite(s1) and math.isfinite(s2)):
+            return
+        ql, psi = model.normal_angles(joints, s1, f1, s2, f2)
+        state = self._angles
+        if state is None or state[0] != contact:
+            gamma, psi0 = 0.0, psi
+        else:
+            gamma = state[3] + rolling_increment_floats(model.hand, state[1], ql, state[2], (s1, s2))
+            psi0 = state[4]
+        self._angles = (contact, ql, (s1, s2), gamma, psi0)
+        self._s[0][index], self._s[1][index] = s1, s2
+        self._phi[0][index] = _wrap(psi[0] - psi0[0]) - gamma
+        self._phi[1][index] = _wrap(psi[1] - psi0[1]) - gamma
+
+    def finish(self, kernel_m: float) -> "OfflineCurvatures":
+        """The curvatures of every iteration added (the smoother flushed)."""
+        while self._frames:
+            self._emit()
+        if not self.n or self.model is None:
+            return OfflineCurvatures.none(self.n)
+        s = np.stack([np.frombuffer(a, dtype=np.float32) for a in self._s], axis=1).astype(float)
+        phi = np.stack([np.frombuffer(a, dtype=np.float32) for a in self._phi], axis=1).astype(float)
+        t = np.frombuffer(self._t, dtype=np.float32).astype(float)
+        contact = np.frombuffer(self._contact, dtype=np.int32)
+        kappa, std, points, span = kernel_curvatures(s, phi, t, contact, kernel_m)
+        return OfflineCurvatures(kappa.astype(np.float32), std.astype(np.float32), points.astype(np.int32),
+                                 span.astype(np.float32), contact.copy())
 
 
 @dataclass(frozen=True)
 class OfflineCurvatures:
     """Per iteration and finger: curvature, its standard deviation, the points its fit used
-    and their span in s (m); nan / 0 where there is none, with the reason."""
+    and their span in s (m), float32 (nan / 0 where there is none), and each iteration's contact."""
 
     kappa: np.ndarray  # (n, 2)
     std: np.ndarray
     points: np.ndarray
     span: np.ndarray
-    reason: tuple  # (n,) of (str, str)
+    contact: np.ndarray  # (n,)
+
+    @classmethod
+    def none(cls, n: int) -> "OfflineCurvatures":
+        return cls(np.full((n, 2), np.nan, np.float32), np.full((n, 2), np.nan, np.float32),
+                   np.zeros((n, 2), np.int32), np.zeros((n, 2), np.float32), np.full(n, -1, np.int32))
+
+    def reason(self, k: int, finger: int) -> str:
+        """Why iteration ``k``'s finger has no curvature ("" when it has one)."""
+        if math.isfinite(float(self.kappa[k, finger])):
+            return ""
+        if self.contact[k] < 0:
+            return "no contact"
+        return "too few points" if self.points[k, finger] < 8 else "rolled span too short"
 
     def fit(self, k: int, finger: int, contact_o, normal_o) -> CircleFit:
         """The :class:`CircleFit` (method ``pad``) of iteration ``k``'s finger."""
         kappa = float(self.kappa[k, finger])
         n = int(self.points[k, finger])
         if not math.isfinite(kappa):
-            return pad_failure(self.reason[k][finger] or "no fit", n)
-        nx, ny = np.asarray(normal_o, dtype=float).tolist()
-        norm = math.hypot(nx, ny)
+            return pad_failure(self.reason(k, finger), n)
         span = float(self.span[k, finger])
-        return CircleFit(True, "", "pad", kappa, np.array(contact_o, dtype=float),
-                         np.array((nx / norm, ny / norm)), math.nan, float(self.std[k, finger]), abs(kappa) * span, n)
+        return CircleFit(True, "", "pad", kappa, _float_array(contact_o), _unit(normal_o), math.nan,
+                         float(self.std[k, finger]), abs(kappa) * span, n)
 
 
 def offline_curvatures(model: PadModel | None, inputs: OfflineInputs, kernel_m: float) -> OfflineCurvatures:
-    """The offline ``pad`` curvature of every iteration (see the module docstring)."""
-    n = len(inputs.stamps_ns)
-    if n == 0 or model is None:
-        return OfflineCurvatures(np.full((n, 2), math.nan), np.full((n, 2), math.nan), np.zeros((n, 2), dtype=int),
-                                 np.zeros((n, 2)), (("no contact", "no contact"),) * n)
-    contact = np.asarray(inputs.contact, dtype=int)
-    stamps = np.asarray(inputs.stamps_ns, dtype=np.int64)
-    frames = np.asarray(inputs.frame_stamps_ns, dtype=np.int64)
-    loads = np.asarray(inputs.loads, dtype=float).reshape(n, 26)
-    joints = np.asarray(inputs.joints, dtype=float).reshape(n, 4)
-    s = np.full((n, 2), math.nan)
-    phi = np.full((n, 2), math.nan)
-    reason = [("no contact", "no contact")] * n
-    at = _smoothed_loads(model, stamps, frames, loads)  # the pads go on through a contact gap: every frame
-    for c in sorted(set(contact.tolist()) - {-1}):
-        idx = np.flatnonzero(contact == c)
-        _contact_angles(model, at[idx], joints[idx], idx, s, phi)
-    kappa, std, points, span = kernel_curvatures(s, phi, stamps * 1e-9, contact, kernel_m)
-    for k in range(n):
-        if contact[k] >= 0 and not np.isfinite(kappa[k]).all():
-            reason[k] = tuple("too few points" if points[k, i] < 8 else "rolled span too short"
-                              if not math.isfinite(kappa[k, i]) else "" for i in range(2))
-    return OfflineCurvatures(kappa, std, points, span, tuple(reason))
+    """The offline ``pad`` curvature of every iteration gathered in ``inputs`` (see the module
+    docstring; ``model``: the one they were gathered with)."""
+    if model is not None and inputs.model is not None and model is not inputs.model:
+        raise ValueError("the inputs were gathered with another pad model")
+    return inputs.finish(kernel_m)
 
 
 def kernel_curvatures(s, phi, t, contact, kernel_m: float):
@@ -455,34 +542,6 @@ def kernel_curvatures(s, phi, t, contact, kernel_m: float):
         for i in range(2):
             _kernel_slopes(i, idx, s[:, i], phi[:, i], t, kernel_m, kappa[:, i], std[:, i], points[:, i], span[:, i])
     return kappa, std, points, span
-
-
-def _smoothed_loads(model: PadModel, stamps, frames, loads) -> np.ndarray:
-    """The row loads (n, 26) at the joints' stamps, from every frame (the pads' response runs on
-    through a lost contact: their creep remembers the load before it)."""
-    if model.rows is None or not len(stamps):
-        return loads
-    first = np.r_[True, np.diff(frames) > 0]  # each frame once (a frame read twice is one reading)
-    return smooth_rows(model.rows, frames[first] * 1e-9, loads[first], np.maximum(stamps, frames[0]) * 1e-9)
-
-
-def _contact_angles(model: PadModel, at, joints, idx, s, phi) -> None:
-    """s and phi (in place, rows ``idx``) of one contact's readings."""
-    prev = None
-    gamma = 0.0
-    psi0 = None
-    for row, q_row, k in zip(at, joints, idx.tolist()):
-        s1, f1, s2, f2 = model.contacts(row)
-        if not (math.isfinite(s1) and math.isfinite(s2)):
-            continue
-        ql, psi = model.normal_angles(tuple(q_row.tolist()), s1, f1, s2, f2)
-        if prev is not None:
-            gamma += rolling_increment_floats(model.hand, prev[0], ql, prev[1], (s1, s2))
-        if psi0 is None:
-            psi0 = psi
-        prev = (ql, (s1, s2))
-        s[k] = (s1, s2)
-        phi[k] = (_wrap(psi[0] - psi0[0]) - gamma, _wrap(psi[1] - psi0[1]) - gamma)
 
 
 def _kernel_slopes(finger: int, idx, s, phi, t, h: float, kappa, std, points, span) -> None:
@@ -531,6 +590,6 @@ def _kernel_slopes(finger: int, idx, s, phi, t, h: float, kappa, std, points, sp
         std[k] = math.sqrt(var + (SYSTEMATIC_REL * kappa[k]) ** 2)
 
 
-__all__ = ["MIN_SPAN_M", "OfflineCurvatures", "OfflineInputs", "PadModel", "PadState", "SMOOTH", "SYSTEMATIC_REL",
+__all__ = ["MIN_SPAN_M", "SMOOTHER_LAG", "OfflineCurvatures", "OfflineInputs", "PadModel", "PadState", "SMOOTH", "SYSTEMATIC_REL",
            "Z95", "interval", "kernel_curvatures", "offline_curvatures", "pad_estimates", "pad_failure", "pad_model",
            "pad_update", "rate_fit", "restarted"]

@@ -80,9 +80,12 @@ def test_report_of_a_run_does_not_grow_with_its_length(runs):
 @pytest.mark.slow
 def test_fit_of_a_run_with_truth_grows_by_a_few_numbers_per_iteration(runs, tmp_path):
     # from 800 to 1600 iterations the peak also takes one-off transients of the reader (about
-    # 100 kB, whichever chunk they fall in); from 1600 to 3200 it grows by the 8 doubles per
-    # fitted iteration (4 methods, 2 fingers) that the evaluation keeps for its medians
+    # 100 kB, whichever chunk they fall in); from 1600 to 3200 it grows by the doubles per
+    # fitted iteration that the evaluation keeps for its medians (5 methods, 2 fingers, and the
+    # usable fits' own: about 110 bytes) and by what the offline pad estimate keeps of every
+    # iteration to fit over its whole contact (its contact coordinates, normal angles and time,
+    # then its curvatures, float32, and their float64 working copies: about 200 bytes)
     short, longer = runs[1], tiled_run(SAMPLE, tmp_path / "r3200.mcap", 3200)
     _fit_json(longer)  # warm up: whatever the reader and the fits keep once sized for the longest
     grow = peak(lambda: _fit_json(longer)) - peak(lambda: _fit_json(short))
-    assert grow / 1600 < 150  # bytes per iteration: the curvature errors kept for their median
+    assert grow / 1600 < 400  # bytes per iteration: the curvature errors and the pad estimate's history
