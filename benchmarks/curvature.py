@@ -9,7 +9,8 @@ step ``--dt-ms`` (0.5 ms: converged within 10-20 %; the default 2 ms is not) and
 
 * **median / p90**: median and 90th percentile of ``|k - k_true| / k_true`` over the
   iterations with a *used* curvature where the truth is curved;
-* **used**: the share of those iterations with a used curvature;
+* **used**: the share of those iterations with a used curvature (``curved``: the share of them
+  where the truth is curved, the most a fit that refuses flat faces can use);
 * **cover**: the share of the used curvatures whose 95 % interval holds the truth;
 
 for ``tactile fit``'s default method (offline ``pad``: every frame, past and future), the
@@ -70,9 +71,11 @@ class Score:
     used: list = dataclasses.field(default_factory=lambda: [0, 0])
     errors: list = dataclasses.field(default_factory=lambda: [[], []])
     covered: list = dataclasses.field(default_factory=lambda: [[], []])
+    curved: list = dataclasses.field(default_factory=lambda: [0, 0])  # iterations where the truth is curved
 
     def add(self, finger: int, used: bool, kappa: float, low: float, high: float, k_true: float) -> None:
         self.after[finger] += 1
+        self.curved[finger] += math.isfinite(k_true) and k_true > 0
         if not used:
             return
         self.used[finger] += 1
@@ -83,14 +86,16 @@ class Score:
     def merge(self, other: "Score") -> "Score":
         return Score([a + b for a, b in zip(self.after, other.after)], [a + b for a, b in zip(self.used, other.used)],
                      [a + b for a, b in zip(self.errors, other.errors)],
-                     [a + b for a, b in zip(self.covered, other.covered)])
+                     [a + b for a, b in zip(self.covered, other.covered)],
+                     [a + b for a, b in zip(self.curved, other.curved)])
 
     def figures(self, finger: int) -> dict:
         e, c = np.array(self.errors[finger]), np.array(self.covered[finger])
         return {"median": float(np.median(e)) if len(e) else math.nan,
                 "p90": float(np.percentile(e, 90)) if len(e) else math.nan,
                 "used": self.used[finger] / self.after[finger] if self.after[finger] else math.nan,
-                "cover": float(c.mean()) if len(c) else math.nan, "n": int(len(e))}
+                "cover": float(c.mean()) if len(c) else math.nan, "n": int(len(e)),
+                "curved_share": self.curved[finger] / self.after[finger] if self.after[finger] else math.nan}
 
 
 def true_curvature(truth) -> tuple[float, float]:
@@ -256,6 +261,9 @@ def main(argv: list[str] | None = None) -> int:
             total[name] = total[name].merge(by[name])
     for name, s in total.items():
         print(_row(f"all: {labels[name]}", s))
+    curved = {obj: by["pad"].figures(0)["curved_share"] for obj, by in table.items()}
+    print("\nshare of the scored iterations where the truth is curved (f1): " +
+          ", ".join(f"{obj} {_pct(v, 0)} %" for obj, v in curved.items()))
     if checks:
         ideal = checks["ideal_rolling"]
         print(f"\nideal plant, rolling: median {_pct(ideal['f1']['median'])} / {_pct(ideal['f2']['median'])} % "
