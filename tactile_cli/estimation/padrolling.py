@@ -472,13 +472,12 @@ class OfflineInputs:
             self._emit()
         if not self.n or self.model is None:
             return OfflineCurvatures.none(self.n)
-        s = np.stack([np.frombuffer(a, dtype=np.float32) for a in self._s], axis=1).astype(float)
-        phi = np.stack([np.frombuffer(a, dtype=np.float32) for a in self._phi], axis=1).astype(float)
-        t = np.frombuffer(self._t, dtype=np.float32).astype(float)
+        s = np.stack([np.frombuffer(a, dtype=np.float32) for a in self._s], axis=1)
+        phi = np.stack([np.frombuffer(a, dtype=np.float32) for a in self._phi], axis=1)
+        t = np.frombuffer(self._t, dtype=np.float32)
         contact = np.frombuffer(self._contact, dtype=np.int32)
-        kappa, std, points, span = kernel_curvatures(s, phi, t, contact, kernel_m)
-        return OfflineCurvatures(kappa.astype(np.float32), std.astype(np.float32), points.astype(np.int32),
-                                 span.astype(np.float32), contact.copy())
+        kappa, std, points, span = kernel_curvatures(s, phi, t, contact, kernel_m, np.float32)
+        return OfflineCurvatures(kappa, std, points, span, contact.copy())
 
 
 @dataclass(frozen=True)
@@ -524,32 +523,35 @@ def offline_curvatures(model: PadModel | None, inputs: OfflineInputs, kernel_m: 
     return inputs.finish(kernel_m)
 
 
-def kernel_curvatures(s, phi, t, contact, kernel_m: float):
+def kernel_curvatures(s, phi, t, contact, kernel_m: float, dtype=float):
     """The offline curvature of every reading from its contact's ``(s, phi)`` (the second step
     of :func:`offline_curvatures`): per reading and finger the local regression of phi on s
     (Gaussian kernel of half-width ``kernel_m`` in s) with the direction and drift terms.
 
     ``s``, ``phi`` (n, 2), ``t`` (n,) seconds, ``contact`` (n,) the contact of each reading
-    (-1: none). Returns (kappa, std, points, span), each (n, 2) (nan / 0 where none).
+    (-1: none). Returns (kappa, std, points, span), each (n, 2) (nan / 0 where none), of
+    ``dtype`` (the points int32); each contact's readings are computed on in float64.
     """
-    s, phi, t = np.asarray(s, dtype=float), np.asarray(phi, dtype=float), np.asarray(t, dtype=float)
-    contact = np.asarray(contact, dtype=int)
+    s, phi, t = np.asarray(s), np.asarray(phi), np.asarray(t)
+    contact = np.asarray(contact)
     n = len(t)
-    kappa, std = np.full((n, 2), math.nan), np.full((n, 2), math.nan)
-    points, span = np.zeros((n, 2), dtype=int), np.zeros((n, 2))
+    kappa, std = np.full((n, 2), math.nan, dtype=dtype), np.full((n, 2), math.nan, dtype=dtype)
+    points, span = np.zeros((n, 2), dtype=np.int32), np.zeros((n, 2), dtype=dtype)
     for c in sorted(set(contact.tolist()) - {-1}):
         idx = np.flatnonzero((contact == c) & np.isfinite(s).all(axis=1) & np.isfinite(phi).all(axis=1))
+        ti = t[idx].astype(float)
         for i in range(2):
-            _kernel_slopes(i, idx, s[:, i], phi[:, i], t, kernel_m, kappa[:, i], std[:, i], points[:, i], span[:, i])
+            _kernel_slopes(i, idx, s[idx, i].astype(float), phi[idx, i].astype(float), ti, kernel_m, kappa[:, i],
+                           std[:, i], points[:, i], span[:, i])
     return kappa, std, points, span
 
 
-def _kernel_slopes(finger: int, idx, s, phi, t, h: float, kappa, std, points, span) -> None:
-    """The local regression of phi on s at every reading ``idx`` of one contact (in place)."""
+def _kernel_slopes(finger: int, idx, si, pi, ti, h: float, kappa, std, points, span) -> None:
+    """The local regression of phi on s at every reading ``idx`` of one contact (``si``, ``pi``,
+    ``ti``: its readings' s, phi and time; the results in place, at ``idx``)."""
     if len(idx) < 8:
         points[idx] = len(idx)
         return
-    si, pi, ti = s[idx], phi[idx], t[idx]
     ds = np.r_[0.0, np.diff(si)]
     direction = np.sign(ds)
     order = np.argsort(si, kind="stable")
