@@ -154,12 +154,14 @@ def estimate_curvature(method: str, finger: int, points_o, normal_window, contac
     contact_o, normal_o : the current contact and inward normal in O.
     """
     if method == "rolling":
-        fit = fit_normal_rate(normal_window, finger, contact_o, normal_o)
-    else:
-        # contact_std_m=None: the contact is the newest (noisy) mapped point; count its error
-        fit = fit_circle(points_o, method, contact_m=contact_o, normal=normal_o, contact_std_m=None)
-        fit = refuse_short_arc(fit, points_o, normal_turn_rad=normal_turn(normal_window),
-                               convex=turn_side(normal_window, finger), contact=contact_o, normal=normal_o)
+        return usable_radius(fit_normal_rate(normal_window, finger, contact_o, normal_o), rule, normal_o, contact_o)
+    # contact_std_m=None: the contact is the newest (noisy) mapped point; count its error
+    fit = fit_circle(points_o, method, contact_m=contact_o, normal=normal_o, contact_std_m=None)
+    est = usable_radius(fit, rule, normal_o, contact_o)
+    if not est.usable:  # the fit's own figures refuse it already (the refusal's tests would not change that)
+        return est
+    fit = refuse_short_arc(fit, points_o, normal_turn_rad=normal_turn(normal_window),
+                           convex=turn_side(normal_window, finger), contact=contact_o, normal=normal_o)
     return usable_radius(fit, rule, normal_o, contact_o)
 
 

@@ -68,6 +68,12 @@ SYSTEMATIC_REL = 0.05
 MIN_SPAN_M = 0.5e-3
 #: the offline kernel's points: those within this many half-widths (weights above 0.1 %)
 KERNEL_REACH = 3.7
+#: the offline regression's readings lie within this time of its centre (s): its drift term is
+#: linear in time, which holds over a minute of an integrated orientation, not over an hour
+TIME_REACH_S = 60.0
+#: the offline regression's slope is refused where its variance inflation factor (how far the
+#: drift and direction terms explain the pad coordinate) exceeds this
+MAX_INFLATION = 1e4
 #: z of a two-sided 95 % interval
 Z95 = 1.959963984540054
 
@@ -428,23 +434,32 @@ class OfflineInputs:
             self._frames.append((t_frame, self._filter.x, h))
         self._pending.append((index, self._frame_no, max(meas.stamp_ns, self._last_frame_ns) * 1e-9, joints,
                               int(contact)))
-        while len(self._frames) > SMOOTHER_LAG:
-            self._emit()
+        if len(self._frames) >= 2 * SMOOTHER_LAG:
+            self._emit(len(self._frames) - SMOOTHER_LAG)
 
-    def _emit(self) -> None:
-        """The smoothed state of the oldest frame held (backward over the frames after it),
-        and the pending iterations that read that frame."""
+    def _emit(self, count: int) -> None:
+        """The smoothed states of the oldest ``count`` frames held (one backward pass over all
+        held: each has at least :data:`SMOOTHER_LAG` frames after it, but the last ones), and the
+        pending iterations that read them."""
         frames = self._frames
+        held = len(frames)
         x = frames[-1][1]
-        for j in range(len(frames) - 2, -1, -1):
+        smoothed = [None] * count
+        for j in range(held - 2, -1, -1):
             f, c = self.model.rows.smoother(frames[j + 1][2])
             x = frames[j][1] + c @ (x - f @ frames[j][1])
-        t_frame = frames[0][0]
-        frames.popleft()
-        number = self._frame_no - len(frames)  # the emitted frame's number
-        while self._pending and self._pending[0][1] <= number:
-            index, _, t_joint, joints, contact = self._pending.popleft()
-            self._angle(index, x[0] + (t_joint - t_frame) * x[1], joints, contact)
+            if j < count:
+                smoothed[j] = x
+        if count == held:  # the newest frame: its filtered state is its smoothed one
+            smoothed[-1] = frames[-1][1]
+        first = self._frame_no - held + 1  # the number of the oldest frame held
+        for j in range(count):
+            t_frame = frames[0][0]
+            frames.popleft()
+            x = smoothed[j]
+            while self._pending and self._pending[0][1] <= first + j:
+                index, _, t_joint, joints, contact = self._pending.popleft()
+                self._angle(index, x[0] + (t_joint - t_frame) * x[1], joints, contact)
 
     def _angle(self, index: int, loads, joints, contact: int) -> None:
         """s and phi of one iteration (the orientation integrated over its contact)."""
@@ -468,8 +483,8 @@ class OfflineInputs:
 
     def finish(self, kernel_m: float) -> "OfflineCurvatures":
         """The curvatures of every iteration added (the smoother flushed)."""
-        while self._frames:
-            self._emit()
+        if self._frames:
+            self._emit(len(self._frames))
         if not self.n or self.model is None:
             return OfflineCurvatures.none(self.n)
         s = np.stack([np.frombuffer(a, dtype=np.float32) for a in self._s], axis=1)
@@ -546,52 +561,95 @@ def kernel_curvatures(s, phi, t, contact, kernel_m: float, dtype=float):
     return kappa, std, points, span
 
 
-def _kernel_slopes(finger: int, idx, si, pi, ti, h: float, kappa, std, points, span) -> None:
+def _kernel_slopes(finger: int, idx, si, pi, ti, h: float, kappa, std, points, span, chunk: int = 256) -> None:
     """The local regression of phi on s at every reading ``idx`` of one contact (``si``, ``pi``,
-    ``ti``: its readings' s, phi and time; the results in place, at ``idx``)."""
-    if len(idx) < 8:
-        points[idx] = len(idx)
+    ``ti``: its readings' s, phi and time, in time order; the results in place, at ``idx``).
+
+    All centres at once, a chunk of them (neighbours in time) at a time: each fit's weighted sums
+    are linear combinations of the readings' raw weighted moments, one matrix product per
+    chunk; the residuals' lag-1 correlation is over the consecutive readings both inside the
+    kernel's reach, from the moments of consecutive pairs. Only readings within
+    :data:`TIME_REACH_S` of a centre enter its fit. Values are taken about the contact's means
+    (the sums then lose few digits)."""
+    m = len(idx)
+    if m < 8:
+        points[idx] = m
         return
-    ds = np.r_[0.0, np.diff(si)]
-    direction = np.sign(ds)
-    order = np.argsort(si, kind="stable")
-    sorted_s = si[order]
+    s0, p0, t0 = float(si.mean()), float(pi.mean()), float(ti.mean())
+    sv, pv, tv = si - s0, pi - p0, ti - t0
+    dv = np.sign(np.concatenate(([0.0], np.diff(si))))
+    base = np.stack((np.ones(m), sv, tv, dv), axis=1)  # (m, 4): 1, s, t, direction
+    single = np.concatenate((np.einsum("ji,jk->jik", base, base).reshape(m, 16), base * pv[:, None],
+                             (pv * pv)[:, None]), axis=1)  # (m, 21) moments of each reading
+    cur, prev = base[1:], base[:-1]
+    pair = np.concatenate((np.einsum("ji,jk->jik", cur, prev).reshape(m - 1, 16), cur * pv[:-1, None],
+                           prev * pv[1:, None], (pv[1:] * pv[:-1])[:, None]), axis=1)  # (m-1, 25)
     reach = KERNEL_REACH * h
-    lo = np.searchsorted(sorted_s, si - reach, side="left")
-    hi = np.searchsorted(sorted_s, si + reach, side="right")
     sign = -FINGER_SIGN[finger]
-    for a, k in enumerate(idx.tolist()):
-        sel = np.sort(order[lo[a]:hi[a]])  # the kernel's points in time order
-        m = len(sel)
-        points[k] = m
-        if m < 8:
-            continue
-        x = si[sel] - si[a]
-        span[k] = float(x.max() - x.min())
-        if span[k] < MIN_SPAN_M:
-            continue
-        w = np.exp(-0.5 * (x / h) ** 2)
-        cols = np.stack((np.ones(m), x, ti[sel] - ti[a], direction[sel]))
-        wa = cols * w
-        normal = wa @ cols.T
-        rhs = wa @ pi[sel]
+    for start in range(0, m, chunk):
+        centres = np.arange(start, min(start + chunk, m))  # neighbours in time
+        c_s = sv[centres]
+        lo = int(np.searchsorted(tv, tv[centres[0]] - TIME_REACH_S, side="left"))
+        hi = int(np.searchsorted(tv, tv[centres[-1]] + TIME_REACH_S, side="right"))
+        cols = np.arange(lo, hi)  # the readings any of these centres can reach, in time order
+        x = sv[cols][None, :] - c_s[:, None]  # (k, c)
+        inside = (np.abs(x) <= reach) & (np.abs(tv[cols][None, :] - tv[centres][:, None]) <= TIME_REACH_S)
+        w = np.where(inside, np.exp(-0.5 * (x / h) ** 2), 0.0)
+        weighted = w @ single[cols]  # (k, 21)
+        plain = inside.astype(float) @ single[cols]
+        both = inside[:, 1:] & inside[:, :-1]  # consecutive readings (j - 1, j), both inside
+        paired = both.astype(float) @ pair[cols[1:] - 1]  # (k, 25)
+        k = len(centres)
+        # the regressors about each centre: (1, s - s_k, t - t_k, d) = L (1, s, t, d)
+        lmat = np.zeros((k, 4, 4))
+        lmat[:, 0, 0] = lmat[:, 1, 1] = lmat[:, 2, 2] = lmat[:, 3, 3] = 1.0
+        lmat[:, 1, 0], lmat[:, 2, 0] = -c_s, -tv[centres]
+        lmat_t = lmat.transpose(0, 2, 1)
+
+        def quad(mom):  # sums of a a^T, a y, y y for each centre, from raw moments (..., 21)
+            bb = mom[:, :16].reshape(k, 4, 4)
+            return lmat @ bb @ lmat_t, (lmat @ mom[:, 16:20, None])[:, :, 0], mom[:, 20]
+
+        normal, rhs, yy = quad(weighted)
+        count = plain[:, 0]
+        one_way = ~(plain[:, 3] ** 2 < count * plain[:, 15] - 1e-9)  # a single direction of rolling inside
+        normal[one_way, 3, :] = 0.0
+        normal[one_way, :, 3] = 0.0
+        normal[one_way, 3, 3] = 1.0
+        rhs[one_way, 3] = 0.0
         try:
             inv = np.linalg.inv(normal)
         except np.linalg.LinAlgError:
-            continue
-        if not np.isfinite(inv).all() or np.linalg.cond(normal) > 1e12:
-            inv = np.linalg.pinv(normal)
-        coef = inv @ rhs
-        r = pi[sel] - coef @ cols
-        dof = max(float(w.sum()) - 4.0, 1.0)
-        s2 = float((w * r * r).sum()) / dof
-        rr = float(r @ r)
-        rho = min(max(float(r[1:] @ r[:-1]) / rr, 0.0), 0.95) if rr > 0 else 0.0
-        var = max(float(inv[1, 1]) * s2, 0.0) * (1.0 + rho) / (1.0 - rho)
-        kappa[k] = sign * coef[1]
-        std[k] = math.sqrt(var + (SYSTEMATIC_REL * kappa[k]) ** 2)
+            inv = np.stack([np.linalg.pinv(n) for n in normal])
+        coef = (inv @ rhs[:, :, None])[:, :, 0]
+        coef[one_way, 3] = 0.0
+        n_par = np.where(one_way, 3.0, 4.0)
+        wsum = weighted[:, 0]
+        s2 = np.maximum(yy - np.einsum("ki,ki->k", coef, rhs), 0.0) / np.maximum(wsum - n_par, 1.0)
+        # unweighted residuals over the reach, and those of consecutive readings
+        u_aa, u_ay, u_yy = quad(plain)
+        rr = u_yy - 2.0 * np.einsum("ki,ki->k", coef, u_ay) + np.einsum("ki,kij,kj->k", coef, u_aa, coef)
+        q_ab = paired[:, :16].reshape(k, 4, 4)
+        lag_aa = lmat @ q_ab @ lmat_t  # sum a_j a_j-1^T
+        lag_ay = (lmat @ paired[:, 16:20, None])[:, :, 0]  # sum a_j y_j-1
+        lag_ya = (lmat @ paired[:, 20:24, None])[:, :, 0]  # sum a_j-1 y_j
+        lag = (paired[:, 24] - np.einsum("ki,ki->k", coef, lag_ay) - np.einsum("ki,ki->k", coef, lag_ya)
+               + np.einsum("ki,kij,kj->k", coef, lag_aa, coef))
+        rho = np.clip(np.where(rr > 0, lag / np.where(rr > 0, rr, 1.0), 0.0), 0.0, 0.95)
+        inflation = inv[:, 1, 1] * normal[:, 1, 1]
+        spans = np.where(inside, x, np.nan)
+        span_k = np.nanmax(spans, axis=1) - np.nanmin(spans, axis=1)
+        good = ((count >= 8) & (span_k >= MIN_SPAN_M) & np.isfinite(inv).all(axis=(1, 2))
+                & (inflation > 0) & (inflation < MAX_INFLATION))
+        var = np.maximum(inv[:, 1, 1] * s2, 0.0) * (1.0 + rho) / (1.0 - rho)
+        est = sign * coef[:, 1]
+        at = idx[centres]
+        points[at] = count.astype(int)
+        span[at] = span_k
+        kappa[at] = np.where(good, est, math.nan)
+        std[at] = np.where(good, np.sqrt(var + (SYSTEMATIC_REL * est) ** 2), math.nan)
 
 
-__all__ = ["MIN_SPAN_M", "SMOOTHER_LAG", "OfflineCurvatures", "OfflineInputs", "PadModel", "PadState", "SMOOTH", "SYSTEMATIC_REL",
-           "Z95", "interval", "kernel_curvatures", "offline_curvatures", "pad_estimates", "pad_failure", "pad_model",
-           "pad_update", "rate_fit", "restarted"]
+__all__ = ["MAX_INFLATION", "MIN_SPAN_M", "SMOOTHER_LAG", "TIME_REACH_S", "OfflineCurvatures", "OfflineInputs",
+           "PadModel", "PadState", "SMOOTH", "SYSTEMATIC_REL", "Z95", "interval", "kernel_curvatures",
+           "offline_curvatures", "pad_estimates", "pad_failure", "pad_model", "pad_update", "rate_fit", "restarted"]
