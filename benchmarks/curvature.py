@@ -272,7 +272,8 @@ def main(argv: list[str] | None = None) -> int:
             parts = [f"f{i}: {_pct(d[f'f{i}']['rel_error'])} % off ({d[f'f{i}']['radius_m'] * 1e3:.2f} mm, truth "
                      f"{d[f'f{i}']['true_radius_m'] * 1e3:.2f} mm; median over the run "
                      f"{_pct(d[f'f{i}']['median_rel_error'])} %)" for i in (1, 2)]
-            print(f"driver layout, {d['method']} ({'f2 lifting off for 10 samples' if d['lift_off'] else 'as recorded'})"
+            how = "f2 lifting off for 10 samples" if d["lift_off"] else "as recorded"
+            print(f"driver layout, {d['method']} ({how})"
                   f": last used radius {', '.join(parts)}; lift-offs {d['contact']['liftoffs']}, windows restarted "
                   f"{d['contact']['restarts']} (target: within 10 %)")
     return 0

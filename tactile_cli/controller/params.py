@@ -14,7 +14,8 @@ from functools import cached_property
 
 from ..errors import ParameterError
 from ..specs import ParamSpec, apply_specs, check_fields
-from ..estimation.calibration import CALIBRATION_FIELDS, CALIBRATION_SPECS, UNCALIBRATED, HandCalibration, calibration_of
+from ..estimation.calibration import (CALIBRATION_FIELDS, CALIBRATION_SPECS, UNCALIBRATED, HandCalibration,
+                                      calibration_of)
 from ..estimation.fits import FIT_METHODS, UsabilityRule
 
 ESTIMATORS = ("rolling", "paper")

@@ -78,7 +78,8 @@ def _no_fit(reason: str) -> FingerFit:
     return FingerFit(False, False, reason, math.nan, math.nan, NAN2, NAN2, math.nan, math.nan, math.nan, 0)
 
 
-def _finger_fit_record(est: FingerEstimate | None, used: bool, reason: str, center_w, oracle: bool = False) -> FingerFit:
+def _finger_fit_record(est: FingerEstimate | None, used: bool, reason: str, center_w,
+                       oracle: bool = False) -> FingerFit:
     if est is None:
         return _no_fit(reason)
     fit = est.fit
@@ -322,6 +323,7 @@ def _stop(state, meas, target, stop: Stop, params, pad) -> Command:
     return Command(q, stop, record)
 
 __all__ = [
-    "Command", "ControllerState", "InitialGrasp", "Observation", "Target", "observe", "fit_fingers", "normals_o", "oracle_estimate", "step",
+    "Command", "ControllerState", "InitialGrasp", "Observation", "Target", "observe", "fit_fingers", "normals_o",
+    "oracle_estimate", "step",
     "distance_step", "next_gamma", "gamma_paper", "gamma_rolling_increment", "friction_check",
 ]

@@ -128,10 +128,12 @@ def calibration_of(values: dict, fallback: HandCalibration = UNCALIBRATED) -> Ha
     return HandCalibration(
         tuple(float(v) for v in get("joint_stiffness_nm_per_rad", fallback.joint_stiffness_nm_per_rad)),
         PadResponse(float(get("pad_lag_slow_s", r.t1_s)), float(get("pad_lag_fast_s", r.t2_s)),
-                    float(get("pad_creep_rate_per_s", r.creep_rate_per_s)), float(get("pad_creep_time_s", r.creep_time_s))),
+                    float(get("pad_creep_rate_per_s", r.creep_rate_per_s)),
+                    float(get("pad_creep_time_s", r.creep_time_s))),
         PadStatics(float(get("pad_spread_m", s.spread_m)), float(get("pad_dead_zone_pa", s.dead_zone_pa)),
                    float(get("pad_gain_counts_per_pa", s.gain_counts_per_pa)),
-                   float(get("pad_offset_counts", s.offset_counts)), float(get("pad_threshold_counts", s.threshold_counts))))
+                   float(get("pad_offset_counts", s.offset_counts)),
+                   float(get("pad_threshold_counts", s.threshold_counts))))
 
 
 def calibration_values(cal: HandCalibration) -> dict:

@@ -458,6 +458,6 @@ def static_map(statics: PadStatics, layout) -> StaticMap:
     return StaticMap(statics, layout)
 
 
-__all__ = ["FilterState", "LOAD_NOISE", "READING_NOISE", "SETTLED_S", "RowModel", "StaticMap", "barycenter", "filter_start",
-           "filter_step", "load_at", "expm", "row_loads", "smooth_rows", "static_map", "stationary_covariance",
-           "stationary_step"]
+__all__ = ["FilterState", "LOAD_NOISE", "READING_NOISE", "SETTLED_S", "RowModel", "StaticMap", "barycenter",
+           "expm", "filter_start", "filter_step", "load_at", "row_loads", "smooth_rows", "static_map",
+           "stationary_covariance", "stationary_step"]

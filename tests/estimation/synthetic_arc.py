@@ -69,9 +69,10 @@ def rolling_arc(radius_m=0.015, compression_m=0.0, amplitude_rad=math.radians(5.
 
     b, c = fsolve(start, (0.015, 0.067), xtol=1e-12)
     guesses.append((b, c, s0))
+    back = np.linspace(amplitude_rad, -amplitude_rad, 2 * steps_per_pass)[1:]
+    forth = np.linspace(-amplitude_rad, amplitude_rad, 2 * steps_per_pass)[1:]
     sweep = np.concatenate([np.linspace(0, amplitude_rad, steps_per_pass)]
-                           + [np.linspace(amplitude_rad, -amplitude_rad, 2 * steps_per_pass)[1:] if k % 2 == 0 else
-                              np.linspace(-amplitude_rad, amplitude_rad, 2 * steps_per_pass)[1:] for k in range(passes - 1)])
+                           + [back if k % 2 == 0 else forth for k in range(passes - 1)])
     joints, s_true = [], []
     prev = [None, None]
     for gamma in sweep:
