@@ -561,7 +561,21 @@ def kernel_curvatures(s, phi, t, contact, kernel_m: float, dtype=float):
     return kappa, std, points, span
 
 
-def _kernel_slopes(finger: int, idx, si, pi, ti, h: float, kappa, std, points, span, chunk: int = 256) -> None:
+def _moments(base: np.ndarray, y: np.ndarray) -> np.ndarray:
+    """(c, 21): each reading's products of its regressors (1, s, t, d) with themselves and with y, and y^2."""
+    c = len(base)
+    return np.concatenate((np.einsum("ji,jk->jik", base, base).reshape(c, 16), base * y[:, None], (y * y)[:, None]),
+                          axis=1)
+
+
+def _pair_moments(base: np.ndarray, y: np.ndarray) -> np.ndarray:
+    """(c - 1, 25): of consecutive readings (j - 1, j): a_j a_j-1^T, a_j y_j-1, a_j-1 y_j, y_j y_j-1."""
+    cur, prev = base[1:], base[:-1]
+    return np.concatenate((np.einsum("ji,jk->jik", cur, prev).reshape(len(cur), 16), cur * y[:-1, None],
+                           prev * y[1:, None], (y[1:] * y[:-1])[:, None]), axis=1)
+
+
+def _kernel_slopes(finger: int, idx, si, pi, ti, h: float, kappa, std, points, span, chunk: int = 32) -> None:
     """The local regression of phi on s at every reading ``idx`` of one contact (``si``, ``pi``,
     ``ti``: its readings' s, phi and time, in time order; the results in place, at ``idx``).
 
@@ -579,11 +593,6 @@ def _kernel_slopes(finger: int, idx, si, pi, ti, h: float, kappa, std, points, s
     sv, pv, tv = si - s0, pi - p0, ti - t0
     dv = np.sign(np.concatenate(([0.0], np.diff(si))))
     base = np.stack((np.ones(m), sv, tv, dv), axis=1)  # (m, 4): 1, s, t, direction
-    single = np.concatenate((np.einsum("ji,jk->jik", base, base).reshape(m, 16), base * pv[:, None],
-                             (pv * pv)[:, None]), axis=1)  # (m, 21) moments of each reading
-    cur, prev = base[1:], base[:-1]
-    pair = np.concatenate((np.einsum("ji,jk->jik", cur, prev).reshape(m - 1, 16), cur * pv[:-1, None],
-                           prev * pv[1:, None], (pv[1:] * pv[:-1])[:, None]), axis=1)  # (m-1, 25)
     reach = KERNEL_REACH * h
     sign = -FINGER_SIGN[finger]
     for start in range(0, m, chunk):
@@ -595,10 +604,11 @@ def _kernel_slopes(finger: int, idx, si, pi, ti, h: float, kappa, std, points, s
         x = sv[cols][None, :] - c_s[:, None]  # (k, c)
         inside = (np.abs(x) <= reach) & (np.abs(tv[cols][None, :] - tv[centres][:, None]) <= TIME_REACH_S)
         w = np.where(inside, np.exp(-0.5 * (x / h) ** 2), 0.0)
-        weighted = w @ single[cols]  # (k, 21)
-        plain = inside.astype(float) @ single[cols]
+        single = _moments(base[lo:hi], pv[lo:hi])  # (c, 21) the moments of each reading
+        weighted = w @ single  # (k, 21)
+        plain = inside.astype(float) @ single
         both = inside[:, 1:] & inside[:, :-1]  # consecutive readings (j - 1, j), both inside
-        paired = both.astype(float) @ pair[cols[1:] - 1]  # (k, 25)
+        paired = both.astype(float) @ _pair_moments(base[lo:hi], pv[lo:hi])  # (k, 25)
         k = len(centres)
         # the regressors about each centre: (1, s - s_k, t - t_k, d) = L (1, s, t, d)
         lmat = np.zeros((k, 4, 4))
