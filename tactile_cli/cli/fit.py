@@ -29,7 +29,9 @@ def output_format(style: str | None, output: str | None, default: str, choices) 
 @option("--window", type=click.IntRange(min=3), default=None, metavar="M", default_text="the recording's",
               help="m: mapped points per circle fit (paper: 30)")
 @option("--method", type=click.Choice(FIT_METHODS), default=None, default_text="the recording's",
-              help="curvature estimate: rolling (normal's rate of turn per rolled arc; the controller's default), tangent "
+              help="curvature estimate: pad (the normal's rate of turn per rolled arc with the pads' response "
+                   "undone; offline: from past and future frames; the sdh2 controller's default), rolling (the same "
+                   "from the raw barycenter; the ideal plant's default), tangent "
                    "(circle tangent to the pad), geometric (the paper's free regression, Hyper + orthogonal), "
                    "hyper (algebraic only)")
 @option("--format", "style", type=click.Choice(["table", "csv", "json"]), default=None,
@@ -70,12 +72,12 @@ def fit(recording, window, method, style, output_path, force, rrd, **values):
     out, rrd_out = outs["--output"], outs["--rerun"]
     with output(out, force, inputs=(recording,)) as write:
         view = FitOutput(style, write, timeline)
-        report = fit_file(recording, method, window, stiffness, selection, view.iteration)
+        report = fit_file(recording, method, window, stiffness, selection, view.iteration, reading.pad_calibration)
         for w in report.warnings:
             warn(f"{recording}: {render(w)}")
         view.finish(report)
     if rrd_out is not None:
-        _save_rrd(recording, rrd_out, (method, window, stiffness), selection, force)
+        _save_rrd(recording, rrd_out, (method, window, stiffness, reading.pad_calibration), selection, force)
 
 
 def _timeline(recording, phases):

@@ -13,8 +13,8 @@ import click
 
 from ..controller.params import CONTROLLER_SPECS
 from ..options.core import CONFIG_KEY
-from ..options.reading import FILE_ONLY, PHASE_SPECS, READING, READING_SPECS
-from ..run.options import RUN_SPECS, defaults
+from ..options.reading import CALIBRATION_KEYS, FILE_ONLY, PHASE_SPECS, READING, READING_SPECS
+from ..run.options import RUN, RUN_SPECS, defaults
 from .common import key_flag
 from .group import option
 
@@ -24,11 +24,12 @@ READING_DEFAULTS = {
     "tactile_topic": "the recording's one of that type",
     "pads": "the driver's 3,5; 1,5 in this tool's format-1 recordings",
     "force_per_count_mn": "the recording's, else the DSA 9205 datasheet's 0.708",
-    "joint_stiffness": "the recording's, else 40,8",
+    "joint_stiffness": "the recording's, else the SDH2 twin's 400,80",
     "stamps": "header",
     "joint_prefix": "none: the driver's names (sdh_finger_12_joint, ...)",
     "phases": "none: one row of the whole recording",
     "phase_topic": "none",
+    **{key: "the recording's, else the SDH2 twin's nominal" for key in CALIBRATION_KEYS if key != "joint_stiffness"},
 }
 _READING_METAVARS = {"joint_topic": "TOPIC", "tactile_topic": "TOPIC", "pads": "F1,F2", "force_per_count_mn": "MN",
                      "joint_stiffness": "PROXIMAL,DISTAL", "joint_prefix": "PREFIX", "phases": "RANGES",
@@ -86,12 +87,16 @@ def spec_option(spec, default=None, *, default_text: str | None = None, extra_he
     return option(key_flag(spec.key), dest, type=settings.pop("type", _click_type(spec)), **common, **settings)
 
 
-def spec_options(specs, defaults_: dict):
-    """The click options of ParamSpecs, in their order, with their defaults shown."""
+def spec_options(specs, defaults_: dict, option_set=None):
+    """The click options of ParamSpecs, in their order, with their defaults shown; a pair
+    (``PROXIMAL,DISTAL``) is typed by ``option_set``'s rule for its key."""
 
     def decorate(func):
         for spec in reversed(specs):
-            func = spec_option(spec, defaults_.get(spec.key))(func)
+            settings = {}
+            if spec.kind == "pair" and option_set is not None:
+                settings = {"type": str, "callback": _parsed_by(option_set, spec.key), "metavar": "PROXIMAL,DISTAL"}
+            func = spec_option(spec, defaults_.get(spec.key), **settings)(func)
         return func
 
     return decorate
@@ -101,7 +106,7 @@ _RUN_DEFAULTS = defaults()
 _BY_KEY = {s.key: s for s in (*RUN_SPECS, *CONTROLLER_SPECS)}
 #: the options of a run that ``simulate`` and ``sweep`` share (object and seed are their own)
 SHARED_RUN_SPECS = tuple(s for s in RUN_SPECS if s.key not in ("object", "seed")) + CONTROLLER_SPECS
-run_options = spec_options(SHARED_RUN_SPECS, _RUN_DEFAULTS)
+run_options = spec_options(SHARED_RUN_SPECS, _RUN_DEFAULTS, RUN)
 
 
 def run_option(key: str, **settings):
@@ -117,10 +122,11 @@ def config_option(text: str):
 
 def reading_options(stiffness: bool = False, phases: bool = False):
     """The reading options (``--joint-topic``, ``--tactile-topic``, ``--pads``,
-    ``--force-per-count-mn``, ``--stamps``, ``--joint-prefix``; ``--joint-stiffness`` with
-    ``stiffness``; ``--phases`` and ``--phase-topic`` with ``phases``) and their ``--config``
-    (which may hold every key, ``joint_names`` too)."""
-    left_out = set(FILE_ONLY) | (set() if stiffness else {"joint_stiffness"}) \
+    ``--force-per-count-mn``, ``--stamps``, ``--joint-prefix``; with ``stiffness`` the hand
+    calibration, ``--joint-stiffness`` and the pads' ``--pad-...``; ``--phases`` and
+    ``--phase-topic`` with ``phases``) and their ``--config`` (which may hold every key,
+    ``joint_names`` too)."""
+    left_out = set(FILE_ONLY) | (set() if stiffness else set(CALIBRATION_KEYS)) \
         | (set() if phases else {s.key for s in PHASE_SPECS})
     keys = [s.key for s in READING_SPECS if s.key not in left_out]
 

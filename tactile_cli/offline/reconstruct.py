@@ -74,7 +74,9 @@ def reconstruct(iterations: Iterable, timeline=None, window: int = 30) -> Iterat
                                     math.nan, math.nan, _NAN22, _NAN22, (_NO_FIT, _NO_FIT))
             continue
         stage2 = bool(mode) and it.iteration > window
-        fits = tuple(_fit(est, stage2) for est in it.fits) if it.fits else (_NO_FIT, _NO_FIT)
+        # what the controller had: the causal estimate where the fit is the offline pad smoother
+        ests = it.online or it.fits
+        fits = tuple(_fit(est, stage2) for est in ests) if ests else (_NO_FIT, _NO_FIT)
         yield ReconstructedStep(it.stamp_ns, it.iteration, -1 if phase is None else phase, mode, float(o.force_n),
                                 float(o.d_m), float(o.gamma_rad), np.asarray(o.p_w, dtype=float),
                                 np.asarray(o.p_mapped_o, dtype=float), fits)

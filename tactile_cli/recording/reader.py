@@ -124,6 +124,7 @@ class RecordingStream:
                 raise ValueError(f"topics must be one of {sorted(_TOPIC_SETS)} or a set of them, got {topics!r}")
             topics = _TOPIC_SETS[topics]
         selection = selection or Selection()
+        self.selection = selection  # what was asked to be read (another pass can read the same)
         self.source = open_source(path)
         try:
             self._setup(selection, topics, tap)

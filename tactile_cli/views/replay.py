@@ -47,6 +47,8 @@ Entity paths (units m, N, mm for radii, degrees for angles in the plots):
                                minus its first value), ``paper`` Eq. (2) (hidden), degrees
 ``series/radius/*``            ``f1``, ``f2`` fitted radius used (mm, NaN = none);
                                ``true_f1``, ``true_f2`` true local radius (points, mm)
+``series/curvature/*``         ``f1``, ``f2`` curvature used (1/m) with its 95 % interval
+                               ``f1_low`` ... ``f2_high``; ``true_f1``, ``true_f2`` (points)
 ``series/mode/*``              ``segment``, ``use_curvatures``, ``stage``
 ``events/segments``            a text log entry at each segment start and end
 ``events/notes``               the controller's notes (fallbacks), DEBUG level
@@ -75,7 +77,7 @@ from ..model.geometry import rotation
 from ..model.hand import link_points_w, pad_point_w
 from ..model.outcomes import Kind
 from ..recording import decode
-from .replay_data import closed, nan_array
+from .replay_data import closed, fit_intervals, nan_array, step_intervals
 
 APPLICATION_ID = "tactile"
 #: f1 orange, f2 blue, in every view (and in the README)
@@ -102,6 +104,7 @@ class OfflineFit:
     method: str | None = None
     window: int | None = None
     joint_stiffness_nm_per_rad: tuple[float, float] | None = None
+    calibration: dict | None = None  # the pads' calibration (SI fields of ControllerParams)
 
 
 # ---------------------------------------------------------------------------- helpers
@@ -213,12 +216,21 @@ _SERIES_STYLE = {
     "series/radius/f2": ("f2 fitted", FINGER_COLORS[1]),
     "series/radius/true_f1": ("f1 true", FINGER_COLORS[0] // 2 + 60),
     "series/radius/true_f2": ("f2 true", FINGER_COLORS[1] // 2 + 60),
+    "series/curvature/f1": ("f1 curvature", FINGER_COLORS[0]),
+    "series/curvature/f2": ("f2 curvature", FINGER_COLORS[1]),
+    "series/curvature/f1_low": ("f1 95 % low", FINGER_COLORS[0] // 2 + 100),
+    "series/curvature/f1_high": ("f1 95 % high", FINGER_COLORS[0] // 2 + 100),
+    "series/curvature/f2_low": ("f2 95 % low", FINGER_COLORS[1] // 2 + 100),
+    "series/curvature/f2_high": ("f2 95 % high", FINGER_COLORS[1] // 2 + 100),
+    "series/curvature/true_f1": ("f1 true", FINGER_COLORS[0] // 2 + 60),
+    "series/curvature/true_f2": ("f2 true", FINGER_COLORS[1] // 2 + 60),
     "series/mode/segment": ("segment", MAIN),
     "series/mode/use_curvatures": ("use_curvatures", [200, 0, 200]),
     "series/mode/stage": ("stage (1 = local curvatures)", [30, 170, 60]),
 }
 _HIDDEN_SERIES = {"series/gamma/paper"}
-_POINT_SERIES = {"series/radius/true_f1", "series/radius/true_f2"}
+_POINT_SERIES = {"series/radius/true_f1", "series/radius/true_f2", "series/curvature/true_f1",
+                 "series/curvature/true_f2"}
 
 
 # ---------------------------------------------------------------------------- the logger
@@ -365,6 +377,7 @@ class ReplayLog:
                 ok = np.isfinite(radius[:, i]) & (radius[:, i] > 0)  # a polygon vertex reads 0
             if ok.any():
                 self._series(f"series/radius/true_f{i + 1}", clock.columns(stamps[ok]), radius[ok, i] * 1e3)
+                self._series(f"series/curvature/true_f{i + 1}", clock.columns(stamps[ok]), 1.0 / radius[ok, i])
 
     def _truth_outline(self) -> None:
         """The outline in O: O is W at k = 0 moved to P1_0; the object body is fixed in O."""
@@ -502,7 +515,9 @@ class ReplayLog:
                 if np.all(np.isfinite(f.center_o_m)):
                     co[k, i], ro[k, i] = f.center_o_m, r
                 used[k, i] = f.used
-        self._circles(np.array([s.stamp_ns for s in block], dtype=np.int64), cw, rw, co, ro, used, None, clock)
+        stamps = np.array([s.stamp_ns for s in block], dtype=np.int64)
+        self._circles(stamps, cw, rw, co, ro, used, None, clock)
+        self._curvatures(stamps, step_intervals(block), clock)
 
     def _offline_circles(self, its: list, clock: _Clock) -> None:
         n = len(its)
@@ -519,8 +534,16 @@ class ReplayLog:
                     used[k, i] = True
                 if fit.ok and fit.curvature_per_m != 0 and math.isfinite(fit.curvature_per_m):
                     co[k, i], ro[k, i] = fit.center_m, fit.radius_m
-        self._circles(np.array([it.stamp_ns for it in its], dtype=np.int64), cw, rw, co, ro, used, self.offline[0],
-                      clock)
+        stamps = np.array([it.stamp_ns for it in its], dtype=np.int64)
+        self._circles(stamps, cw, rw, co, ro, used, self.offline[0], clock)
+        self._curvatures(stamps, fit_intervals(its), clock)
+
+    def _curvatures(self, stamps, values, clock: _Clock) -> None:
+        """The used curvature of each finger and its 95 % interval (``values`` (n, 2, 3))."""
+        idx = clock.columns(stamps)
+        for i in range(2):
+            for j, name in enumerate(("", "_low", "_high")):
+                self._series(f"series/curvature/f{i + 1}{name}", idx, values[:, i, j])
 
     def _circles(self, stamps, center_w, radius_w, center_o, radius_o, used, method: str | None,
                  clock: _Clock) -> None:
@@ -610,22 +633,19 @@ def log_stream(rec: rr.RecordingStream, stream, fit: OfflineFit | None = None) -
     """Log an open recording (:func:`~tactile_cli.recording.open_recording` with the steps and
     the truth), streaming; with ``fit`` the offline fit is computed on the way, as ``tactile
     fit`` computes it. The recording's warnings (known at its end) go into ``info``."""
-    from ..offline.fit import iter_fits  # (the offline fit only when asked for)
+    from ..offline.fit import first_pass, iter_fits, with_settings  # (the offline fit only when asked for)
 
     info = stream.info
     offline, fits = None, None
     measurements: Iterator = stream.measurements()
     streams = stream.records()
     if fit is not None:
-        params = info.controller
-        if fit.window is not None:
-            params = replace(params, window=int(fit.window))
-        if fit.joint_stiffness_nm_per_rad is not None:
-            params = replace(params, joint_stiffness_nm_per_rad=tuple(fit.joint_stiffness_nm_per_rad))
-        method = fit.method or params.fit_method
+        params = with_settings(info.controller, fit.window, fit.joint_stiffness_nm_per_rad, fit.calibration)
+        method = fit.method or params.method
         offline = (method, params.window)
+        pad = first_pass(stream.path, stream.selection, params, info) if method == "pad" else None
         measurements, copy = itertools.tee(measurements, 2)  # (the fit is at most one sample behind)
-        fits = (it for it, _ in iter_fits(copy, params, info.hand, info.layout, method))
+        fits = (it for it, _ in iter_fits(copy, params, info.hand, info.layout, method, (), pad))
     log = ReplayLog(rec, stream.path, info, offline)
     log.run(measurements, streams.get("steps", ()), streams.get("truth", ()), fits)
     log.finish(stream.warnings)
