@@ -16,6 +16,7 @@ BENCHMARKS = {
     "claim": "benchmarks.claim",
     "sweep": "benchmarks.sweep",
     "reliability": "benchmarks.reliability",
+    "converge": "benchmarks.converge",
 }
 
 
