@@ -35,6 +35,13 @@ class ParamSpec:
     ``finite`` (floats and pairs): infinity is refused (NaN always is). An ``"int"`` must
     be an integer (not a bool). ``label`` is how messages name the parameter (default: the
     key).
+
+    ``plausible`` is the range a physical value is believed to lie in, in the paper unit,
+    with its reasons in ``source``: ``(lo, hi)`` (``math.inf`` for an open end), for a
+    ``"pair"`` either one ``(lo, hi)`` for both numbers or ``((lo, hi), (lo, hi))``; None
+    for a choice without a physical range (a seed, a step count). It is what a calibration
+    may search and what the profile tables print; unlike the bounds, a value outside it is
+    accepted.
     """
 
     key: str
@@ -51,6 +58,7 @@ class ParamSpec:
     below: float | None = None
     finite: bool = True
     label: str = ""
+    plausible: tuple | None = None
 
     def to_si(self, value: Any) -> Any:
         if self.kind == "pair":
@@ -126,6 +134,37 @@ class ParamSpec:
         if self.high is not None:
             return self.high, "]", "<="
         return None if self.below is None else (self.below, ")", "<")
+
+    def plausible_spans(self) -> tuple[tuple[float, float], ...]:
+        """The plausible range as one ``(lo, hi)`` per number (one, or two for a pair); () without one."""
+        if self.plausible is None:
+            return ()
+        if isinstance(self.plausible[0], (tuple, list)):
+            return tuple((float(lo), float(hi)) for lo, hi in self.plausible)
+        span = (float(self.plausible[0]), float(self.plausible[1]))
+        return (span, span) if self.kind == "pair" else (span,)
+
+    def plausible_text(self) -> str:
+        """The plausible range as a table prints it: ``"8-40"``, ``">= 15"``, ``"100-1000, 30-300"``; ``"-"``."""
+        spans = self.plausible_spans()
+        if not spans:
+            return "-"
+        if len(set(spans)) == 1:
+            spans = spans[:1]
+
+        def one(lo, hi):
+            if math.isinf(hi):
+                return f">= {lo:g}"
+            return f"{lo:g}" if lo == hi else f"{lo:g}-{hi:g}"
+        return ", ".join(one(lo, hi) for lo, hi in spans)
+
+    def in_plausible(self, paper_value: Any) -> bool:
+        """Whether ``paper_value`` (in the paper unit) lies in the plausible range (True without one)."""
+        spans = self.plausible_spans()
+        if not spans:
+            return True
+        values = tuple(paper_value) if self.kind == "pair" else (paper_value,)
+        return all(lo - 1e-9 * abs(lo) <= v <= hi + 1e-9 * abs(hi) for v, (lo, hi) in zip(values, spans))
 
     def given(self, value: Any) -> str:
         """``value`` (SI) as users give it, in the paper unit (for messages)."""

@@ -36,7 +36,10 @@ class Profile:
     ``name`` is how users choose it (``--plant``, ``plant = ...``), ``help`` one line about it;
     ``plant_class`` / ``sensor_class`` its parameter classes and ``plant_specs`` /
     ``sensor_specs`` their tables; ``rubber`` whether each finger's pad surface is a body of
-    its own, held by the pad rubber.
+    its own, held by the pad rubber; ``converged_dt_s`` the largest physics step at which
+    every figure of the claim experiment's paired design agrees with those of the smaller
+    steps (``python -m benchmarks converge``, measured at the profile's defaults): the
+    default step, and the largest a calibration accepts.
     """
 
     name: str
@@ -46,6 +49,7 @@ class Profile:
     sensor_class: type
     sensor_specs: tuple[ParamSpec, ...]
     rubber: bool = False
+    converged_dt_s: float
 
     def defaults(self):
         """(plant parameters, sensor parameters) with the profile's defaults."""

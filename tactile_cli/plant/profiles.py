@@ -5,7 +5,7 @@
   hysteretic, stiffening pad rubber (:class:`~tactile_cli.plant.sdh2.params.SDH2Params`), and
   the DSA 9205 pads with offsets, drift, threshold, gain mismatch, response lag, creep,
   hysteresis and their own frame clock (:class:`~tactile_cli.plant.sdh2.dsa.DSAModel`);
-* ``ideal`` (:mod:`tactile_cli.plant.ideal.profile`): the project's first plant, unchanged:
+* ``ideal`` (:mod:`tactile_cli.plant.ideal.profile`): the project's first plant (at the 2 ms step it was made with, the same readings as before the profiles):
   smoothstep servo ramps, series-elastic joints, a noise-and-floor texel model
   (:class:`~tactile_cli.plant.ideal.params.PlantParams`,
   :class:`~tactile_cli.plant.ideal.sensor.SensorModel`).
@@ -61,15 +61,17 @@ def spec_union(kind: str) -> tuple[ParamSpec, ...]:
 
 
 def markdown_table(profile: Profile, kind: str) -> str:
-    """The parameters of one profile's plant or sensor: key, unit, default, meaning, source."""
+    """The parameters of one profile's plant or sensor: key, unit, default, plausible range,
+    meaning, source."""
     specs = profile.plant_specs if kind == "plant" else profile.sensor_specs
     base = profile.plant_class() if kind == "plant" else profile.sensor_class()
-    lines = ["| key | unit | default | meaning | source |", "|---|---|---:|---|---|"]
+    lines = ["| key | unit | default | plausible | meaning | source |", "|---|---|---:|---|---|---|"]
     for spec in specs:
         value = paper_value(spec, getattr(base, spec.field))
         text = ", ".join(f"{v:.4g}" for v in value) if isinstance(value, tuple) else (
             f"{value:.4g}" if isinstance(value, float) else str(value))
-        lines.append(f"| `{spec.key}` | {spec.unit} | {text} | {spec.help} | {spec.source} |")
+        lines.append(f"| `{spec.key}` | {spec.unit} | {text} | {spec.plausible_text()} | {spec.help} | "
+                     f"{spec.source} |")
     return "\n".join(lines)
 
 
