@@ -132,13 +132,20 @@ class Keep:
         pass
 
 
+#: the first plant's physics step, at which the reference was recorded (the ``ideal`` profile's
+#: default is now its converged step, 0.5 ms; its tactile frame averages 10 ms, 5 steps of 2 ms)
+FIRST_PLANT_DT_S = 0.002
+
+
 def _ideal_run(name, protocol, seed):
     from tactile_cli.model.objects import make_object
+    from tactile_cli.plant.ideal.params import PlantParams
     from tactile_cli.run.config import RunConfig, parse_protocol
     from tactile_cli.run.runner import run
 
     k = Keep()
-    run(RunConfig(make_object(name), protocol=parse_protocol(protocol), seed=seed, profile="ideal"), k)
+    run(RunConfig(make_object(name), protocol=parse_protocol(protocol), seed=seed, profile="ideal",
+                  plant=PlantParams(dt_s=FIRST_PLANT_DT_S)), k)
     return k
 
 
@@ -156,7 +163,9 @@ def _check_reference(ref, prefix, k, with_stamps_and_forces=True):
 
 def test_ideal_gives_the_readings_of_the_plant_before_the_profiles():
     """tests/golden/data/ideal_reference.npz holds the first plant's readings
-    (tests/golden/data/make_ideal_reference.py): the ``ideal`` profile must reproduce them."""
+    (tests/golden/data/make_ideal_reference.py), made at its 2 ms physics step: the ``ideal``
+    profile run at that step (set explicitly: its default is now the converged 0.5 ms) must
+    reproduce them, so the first plant stays reproducible."""
     _check_reference(np.load(REFERENCE), "circle", _ideal_run("circle", "+2c,0", 3))
 
 

@@ -93,10 +93,11 @@ def test_kinds_are_checked_not_only_ranges():
 
 
 @pytest.mark.parametrize("cls, kwargs, key, words", [
-    (PlantParams, {"motion_time_s": 0.001}, "plant.motion_time_ms", "at least one physics step (2 ms), got 1 ms"),
-    (PlantParams, {"motion_time_s": 0.005}, "plant.motion_time_ms", "whole multiple of the physics step (2 ms)"),
-    (SDH2Params, {"period_s": 0.073}, "plant.period_ms", "whole multiple of the physics step"),
-    (SDH2Params, {"restart_delay_s": 0.001}, "plant.restart_delay_ms", "whole multiple of the physics step"),
+    (PlantParams, {"motion_time_s": 0.0001}, "plant.motion_time_ms", "at least one physics step (0.5 ms), got 0.1 ms"),
+    (PlantParams, {"motion_time_s": 0.0052}, "plant.motion_time_ms", "whole multiple of the physics step (0.5 ms)"),
+    (PlantParams, {"sensor_frame_s": 0.0052}, "plant.sensor_frame_ms", "whole multiple of the physics step (0.5 ms)"),
+    (SDH2Params, {"period_s": 0.0723}, "plant.period_ms", "whole multiple of the physics step"),
+    (SDH2Params, {"restart_delay_s": 0.0012}, "plant.restart_delay_ms", "whole multiple of the physics step"),
     (SDH2Params, {"restart_delay_s": 0.1}, "plant.restart_delay_ms", "shorter than the period (72 ms), got 100 ms"),
     (SDH2Params, {"pad_mass_kg": 0.1}, "plant.pad_mass_g", "below the link's (93 g), got 100 g"),
     (ControllerParams, {"min_fit_radius_m": 0.3}, "min_fit_radius_mm", "smaller than max_fit_radius_m (250 mm)"),

@@ -17,7 +17,7 @@ from ..limits import DT_SPEC, FRICTION_SPEC, LINK_WIDTH_SPEC, MAX_PERIOD_MS, SOL
 class PlantParams:
     """Physical parameters of the simulated hand (SI)."""
 
-    dt_s: float = 0.002
+    dt_s: float = 0.0005
     motion_time_s: float = 0.06
     ramp_time_s: float = 0.03
     max_joint_speed_rad_s: float = math.radians(100.0)
@@ -29,15 +29,21 @@ class PlantParams:
     friction: float = 1.0
     gravity_m_s2: tuple[float, float] = (0.0, -9.81)
     solver_iterations: int = 30
-    sensor_frame_steps: int = 5  # the tactile frame integrates the contact over its last steps
+    sensor_frame_s: float = 0.010  # the tactile frame integrates the contact over the motion's last 10 ms
 
     def __post_init__(self) -> None:
         check_fields(self, PLANT_SPECS, "plant.")
         check_whole_steps("motion_time_ms", self.motion_time_s, self.dt_s)
+        check_whole_steps("sensor_frame_ms", self.sensor_frame_s, self.dt_s)
 
     @property
     def steps_per_motion(self) -> int:
         return int(round(self.motion_time_s / self.dt_s))
+
+    @property
+    def sensor_frame_steps(self) -> int:
+        """The physics steps a tactile frame averages (the last of each motion)."""
+        return int(round(self.sensor_frame_s / self.dt_s))
 
 
 _DEG = math.pi / 180.0
@@ -63,6 +69,7 @@ PLANT_SPECS = (
     LINK_WIDTH_SPEC,
     FRICTION_SPEC,
     SOLVER_SPEC,
-    ParamSpec("sensor_frame_steps", "sensor_frame_steps", "int", 1, "steps",
-              "physics steps a tactile frame integrates", "project choice (10 ms)", low=1),
+    ParamSpec("sensor_frame_ms", "sensor_frame_s", "float", 1e-3, "ms",
+              "time over which a tactile frame averages the contact (the motion's last)",
+              "project choice (10 ms; 5 steps of the first plant's 2 ms)", above=0),
 )

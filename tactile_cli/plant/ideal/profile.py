@@ -1,4 +1,4 @@
-"""The ``ideal`` plant profile: the project's first plant, unchanged.
+"""The ``ideal`` plant profile: the project's first plant, at a converged physics step.
 
 Smoothstep servo ramps (:class:`~tactile_cli.plant.ideal.loop.IdealLoop`), series-elastic
 joints, pads without rubber and a noise-and-floor texel model
@@ -19,6 +19,7 @@ class IdealProfile(Profile):
     help = "smooth servo ramps, series-elastic joints, noise-and-floor texels"
     plant_class, plant_specs = PlantParams, PLANT_SPECS
     sensor_class, sensor_specs = SensorModel, SENSOR_SPECS  # no pad rubber: the base's rubber = False
+    converged_dt_s = 0.0005
 
     def loop(self, plant, q_open) -> IdealLoop:
         return IdealLoop(plant, q_open)
