@@ -8,7 +8,7 @@ import pytest
 
 from tactile_cli.errors import ParameterError
 from tactile_cli.model.pad import PadLayout
-from tactile_cli.plant.sdh2.dsa import DSAModel, DSAPads, texel_pressures
+from tactile_cli.plant.sdh2.dsa import DSA_MASK, DSAModel, DSAPads, texel_pressures
 
 LAYOUT = PadLayout()
 QUIET = DSAModel(noise_counts=0.0, gain_mismatch=0.0, creep_rate_per_s=0.0, hysteresis=0.0, response_scale=0.0)
@@ -16,7 +16,7 @@ QUIET = DSAModel(noise_counts=0.0, gain_mismatch=0.0, creep_rate_per_s=0.0, hyst
 
 def uniform(pressure_pa):
     """The same pressure on every sensitive texel of both pads."""
-    return np.where(LAYOUT.mask, pressure_pa, 0.0)[None].repeat(2, axis=0)
+    return np.where(DSA_MASK, pressure_pa, 0.0)[None].repeat(2, axis=0)
 
 
 def hold(pads, pressure_pa, seconds, t0=0.0):
@@ -25,7 +25,7 @@ def hold(pads, pressure_pa, seconds, t0=0.0):
     out = []
     for k in range(1, int(round(seconds / period)) + 1):
         counts = pads.update(t0 + k * period, uniform(pressure_pa), None)
-        out.append((t0 + k * period, counts[0][LAYOUT.mask].mean()))
+        out.append((t0 + k * period, counts[0][DSA_MASK].mean()))
     return out
 
 
@@ -36,7 +36,7 @@ def test_the_threshold_zeroes_light_loads_and_the_offsets():
     assert not DSAPads(QUIET, LAYOUT).update(0.0, uniform(light), None).any()
     heavy = QUIET.dead_zone_pa + 300 / QUIET.gain_counts_per_pa
     counts = DSAPads(QUIET, LAYOUT).update(0.0, uniform(heavy), None)
-    assert (counts[:, LAYOUT.mask] >= 300).all() and not counts[:, ~LAYOUT.mask].any()
+    assert (counts[:, DSA_MASK] >= 300).all() and not counts[:, ~DSA_MASK].any()
     # saturation at 12 bits
     assert DSAPads(QUIET, LAYOUT).update(0.0, uniform(1e7), None).max() == 4095
 
@@ -74,7 +74,7 @@ def test_the_hysteresis_loop_has_the_parameterised_area():
     pads = DSAPads(model, LAYOUT)
     peak = 2000 / model.gain_counts_per_pa
     ramp = np.concatenate([np.linspace(0, peak, 200), np.linspace(peak, 0, 200)])
-    out = [pads.update(0.01 * k, uniform(p), None)[0][LAYOUT.mask].mean() for k, p in enumerate(ramp)]
+    out = [pads.update(0.01 * k, uniform(p), None)[0][DSA_MASK].mean() for k, p in enumerate(ramp)]
     up, down = np.array(out[:200]), np.array(out[200:][::-1])
     x = ramp[:200] * model.gain_counts_per_pa
     area = np.trapezoid(down - up, x)
@@ -86,7 +86,7 @@ def test_the_hysteresis_loop_has_the_parameterised_area():
 def test_gain_mismatch_is_fixed_per_hand_and_the_frames_are_seeded():
     a, b = DSAPads(DSAModel(), LAYOUT), DSAPads(DSAModel(), LAYOUT)
     assert np.array_equal(a.gain, b.gain)
-    assert np.std(a.gain[:, LAYOUT.mask]) / np.mean(a.gain[:, LAYOUT.mask]) == pytest.approx(0.1, rel=0.25)
+    assert np.std(a.gain[:, DSA_MASK]) / np.mean(a.gain[:, DSA_MASK]) == pytest.approx(0.1, rel=0.25)
     p = uniform(30e3)
     x = a.update(0.0, p, np.random.default_rng(1))
     y = b.update(0.0, p, np.random.default_rng(1))
@@ -96,7 +96,7 @@ def test_gain_mismatch_is_fixed_per_hand_and_the_frames_are_seeded():
 def test_texel_pressures_conserve_the_force_on_the_pad():
     p = texel_pressures(DSAModel(), LAYOUT, [(0.02, 2.0), (0.021, 1.0)])
     assert p.sum() * LAYOUT.pitch_m ** 2 == pytest.approx(3.0, rel=1e-6)
-    assert not p[~LAYOUT.mask].any()
+    assert not p[~DSA_MASK].any()
 
 
 @pytest.mark.parametrize("kwargs, key", [({"frame_period_s": 0}, "sensor.frame_period_ms"),

@@ -130,12 +130,13 @@ def test_sdh2_frames_come_on_their_own_clock_and_one_seed_gives_one_result():
     assert any(not np.array_equal(x.texels1, y.texels1) for x, y in zip(a.m, c.m))
 
 
-def test_the_readme_tables_are_the_code_tables():
-    """README "The model" holds ``python -m tactile_cli.plant.profiles``: regenerate it when a default changes."""
-    readme = (Path(__file__).parents[2] / "README.md").read_text(encoding="utf-8")
+def test_the_model_page_tables_are_the_code_tables():
+    """docs/model.md holds ``python -m tactile_cli.plant.profiles`` (cog blocks): regenerate it
+    (``cog -r -I docs docs/model.md``) when a default, a source or a range changes."""
+    page = (Path(__file__).parents[2] / "docs" / "model.md").read_text(encoding="utf-8")
     for profile in PROFILES.values():
         for kind in ("plant", "sensor"):
-            assert markdown_table(profile, kind) in readme, (profile.name, kind)
+            assert markdown_table(profile, kind) in page, (profile.name, kind)
 
 
 def test_a_profile_is_found_by_asking_each_profile_about_the_parameter_objects():
@@ -182,8 +183,8 @@ def test_the_blind_grasp_comes_from_the_profile():
 
 def test_the_profile_checks_what_relates_its_plant_and_sensor():
     with pytest.raises(ParameterError) as info:
-        RunConfig(make_object("circle"), sensor=DSAModel(frame_period_s=0.001))
-    assert info.value.field == "sensor.frame_period_ms" and "at least one physics step (2 ms)" in str(info.value)
+        RunConfig(make_object("circle"), sensor=DSAModel(frame_period_s=0.0001))
+    assert info.value.field == "sensor.frame_period_ms" and "at least one physics step (0.5 ms)" in str(info.value)
 
 
 def test_no_module_of_the_plant_is_longer_than_450_lines():

@@ -9,7 +9,7 @@ without-curvatures statistics by ``python -m tactile_cli.experiment.calibrate`` 
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 
 from ...errors import ParameterError
 from ...specs import ParamSpec, check_fields
@@ -17,7 +17,17 @@ from ..limits import DT_SPEC, FRICTION_SPEC, LINK_WIDTH_SPEC, MAX_PERIOD_MS, SOL
 from .servo import PROFILES
 
 _DEG = math.pi / 180.0
-CALIBRATED = "calibrated to Table I without curvatures, see python -m tactile_cli.experiment.calibrate"
+CALIBRATED = "fitted to Table I without curvatures (python -m tactile_cli.experiment.calibrate)"
+#: the pad stiffness (tangent at 4 N, N/mm) in which one pad compresses at most 1.35 mm at 4.5 N and a
+#: finger with the default joints has the secant stiffness of the public grasp recordings, 2.6-7.4 N/mm
+#: (``python -m tactile_cli.experiment.calibrate --chain``)
+PAD_STIFFNESS_RANGE = (4.8, 11.0)
+#: the rubber's viscous damping: no public figure; an elastomer's loss factor eta = c w / k at the pad's own
+#: frequency w = sqrt(k / m), i.e. c = eta sqrt(k m) (k the tangent near 5 N, m the pad with its link: 7.3 g)
+PAD_DAMPING_SOURCE = ("assumed: no public figure; an elastomer loss factor of about 0.15 at the pad's own frequency "
+                      "(c = eta sqrt(k m), k the rubber's tangent near 5 N, m the pad's mass with the link's); "
+                      "range: loss factors 0.1-0.5")
+PAD_DAMPING_RANGE = (0.0008, 0.004)
 
 
 @dataclass(frozen=True)
@@ -31,7 +41,7 @@ class SDH2Params:
     ``MoveHand(false)``).
     """
 
-    dt_s: float = 0.002
+    dt_s: float = 0.0005
     period_s: float = 0.072
     restart_delay_s: float = 0.026
     velocity_rad_s: float = 40.0 * _DEG
@@ -46,14 +56,14 @@ class SDH2Params:
     torque_limit_nm: tuple[float, float] = (2.1, 1.4)
     link_mass_kg: tuple[float, float] = (0.167, 0.093)
     link_width_m: float = 0.016
-    pad_mass_kg: float = 0.020
-    pad_stiffness_n_per_m: float = 30000.0
+    pad_mass_kg: float = 0.008
+    pad_stiffness_n_per_m: float = 8000.0
     pad_exponent: float = 1.5
-    pad_max_stiffness_n_per_m: float = 40000.0
+    pad_max_stiffness_n_per_m: float = math.inf
     pad_hysteresis: float = 0.1
     pad_hysteresis_width: float = 0.2
-    pad_travel_m: float = 0.004
-    pad_damping_ns_per_m: float = 30.0
+    pad_travel_m: float = 0.0015
+    pad_damping_ns_per_m: float = 1.2
     pad_update_steps: int = 1
     friction: float = 1.0
     gravity_m_s2: tuple[float, float] = (0.0, -9.81)
@@ -88,63 +98,87 @@ class SDH2Params:
 
 #: the ``sdh2`` plant's parameters as users set them (``[plant]`` tables, ``plant.KEY`` in grids)
 SDH2_SPECS = (
-    DT_SPEC,
+    replace(DT_SPEC, plausible=(0, 0.5)),
     ParamSpec("period_ms", "period_s", "float", 1e-3, "ms", "iteration period: measure, compute, move",
-              "Table I: 63.7-81.8 ms per iteration, mean 71.4 ms, to the 2 ms step", above=0, high=MAX_PERIOD_MS),
+              "Table I: 63.7-81.8 ms per iteration, mean 71.4 ms (72: a whole number of steps)", above=0,
+              high=MAX_PERIOD_MS, plausible=(63.7, 81.8)),
     ParamSpec("restart_delay_ms", "restart_delay_s", "float", 1e-3, "ms",
-              "time per iteration the axes stand between Stop() and the new MoveHand()", CALIBRATED, low=0),
+              "time per iteration the axes stand between Stop() and the new MoveHand()",
+              f"{CALIBRATED}; no public figure (the driver's serial round trips and readings; range: up to half the "
+              "period)", low=0, plausible=(10, 36)),
     ParamSpec("velocity_deg_s", "velocity_rad_s", "float", _DEG, "deg/s", "target velocity of the slowest axis",
-              "SDHLibrary sdh.h SetController: eCT_POSE default 40 deg/s", above=0),
+              "SDHLibrary sdh.h SetController: eCT_POSE default 40 deg/s (firmware limits 158-200 deg/s)", above=0,
+              plausible=(40, 40)),
     ParamSpec("accel_deg_s2", "accel_rad_s2", "float", _DEG, "deg/s^2", "target acceleration (ramp profile)",
-              "SDHLibrary sdh.h SetController: eCT_POSE default 100 deg/s^2", above=0),
+              "SDHLibrary sdh.h SetController: eCT_POSE default 100 deg/s^2 (firmware limits 400-1500 deg/s^2)",
+              above=0, plausible=(100, 100)),
     ParamSpec("velocity_profile", "velocity_profile", "str", None, "", "axis velocity profile: ramp or sin2",
               "SDHLibrary eVP_RAMP / eVP_SIN_SQUARE; the ROS driver sets none; ramp, where the acceleration acts",
               PROFILES),
     ParamSpec("deadband_deg", "deadband_rad", "float", _DEG, "deg",
-              "an axis whose target is within this does not move", "assumed 0 (no public figure; not identifiable from Table I)",
-              low=0),
+              "an axis whose target is within this does not move",
+              "assumed 0: no public figure (an unanswered driver issue reports 0.1-0.2 deg through the ROS driver, "
+              "0.001 deg through the vendor's interface)", low=0, plausible=(0, 0.2)),
     ParamSpec("command_resolution_deg", "command_resolution_rad", "float", _DEG, "deg",
-              "resolution of commanded angles", "SDHLibrary sdhserial.cpp AxisCommand: %12.3f deg", low=0),
+              "resolution of commanded angles", "SDHLibrary sdhserial.cpp AxisCommand: %12.3f deg", low=0,
+              plausible=(0.001, 0.001)),
     ParamSpec("encoder_resolution_deg", "encoder_resolution_rad", "float", _DEG, "deg",
               "resolution of the reported (motor-side) axis angles",
-              "SDHLibrary sdh.cpp: readings such as -0.001 deg near the limits", low=0),
+              "SDHLibrary sdh.cpp: readings such as -0.001 deg near the limits; the smallest steps in "
+              "peter-kiechle/tactile-sensors' angle logs are 0.0009-0.0012 deg", low=0, plausible=(0.0009, 0.0012)),
     ParamSpec("ramp_time_ms", "ramp_time_s", "float", 1e-3, "ms",
               "shortest closing move of the blind grasp (not scored)", "project choice, as the ideal plant", low=0),
     ParamSpec("joint_stiffness_nm_per_rad", "joint_stiffness_nm_per_rad", "pair", 1.0, "N m/rad",
               "joint (gear) stiffness between motor and link (proximal, distal)",
-              "assumed (no public figure): stiff, 10 x the ideal plant's series-elastic joints (the paper puts the "
-              "compliance in the fingertip surfaces; Table I cannot tell it from the pad's, which is calibrated)",
-              above=0),
+              "assumed: no public figure; the grasp recordings of peter-kiechle/tactile-sensors bound the whole "
+              "finger (pad and joints together, see pad_stiffness_n_per_mm), not the split", above=0,
+              plausible=((100, 1000), (30, 300))),
     ParamSpec("joint_damping_nms_per_rad", "joint_damping_nms_per_rad", "pair", 1.0, "N m s/rad",
-              "joint spring damping (proximal, distal)", "project choice (no chatter), as the ideal plant", low=0),
+              "joint spring damping (proximal, distal)",
+              "assumed: no public figure; a little viscous loss in the gears, as the ideal plant", low=0,
+              plausible=((0, 0.3), (0, 0.04))),
     ParamSpec("torque_limit_nm", "torque_limit_nm", "pair", 1.0, "N m", "motor torque limits (proximal, distal)",
-              "RobWork SDH model: 2.1, 1.4 N m", above=0),
+              "RobWork SDH model: 2.1, 1.4 N m (no datasheet figure)", above=0, plausible=((2.1, 2.1), (1.4, 1.4))),
     ParamSpec("link_mass_kg", "link_mass_kg", "pair", 1.0, "kg", "link masses (proximal, distal with its pad)",
-              "schunk_description URDF: 0.167, 0.093 kg", above=0),
-    LINK_WIDTH_SPEC,
+              "schunk_description URDF: 0.167, 0.093 kg (CAD volumes at the density of aluminium)", above=0,
+              plausible=((0.167, 0.167), (0.093, 0.093))),
+    replace(LINK_WIDTH_SPEC, plausible=(16, 16)),
     ParamSpec("pad_mass_g", "pad_mass_kg", "float", 1e-3, "g", "mass of the pad rubber and sensor (part of the distal link)",
-              "assumed (no public figure)", above=0),
+              "no public figure; estimated: a 20.4 x 44.2 mm rubber 2-4 mm thick (2-5 g) and its circuit board "
+              "(1-2 g): 3-8 g; the top of it: a lighter pad's own mode, far above anything the controller sees, "
+              "needs a smaller physics step (with 5 g the ellipse's force variance at 0.5 ms is 1.8x its value at "
+              "0.125 ms)", above=0, plausible=(3, 8)),
     ParamSpec("pad_stiffness_n_per_mm", "pad_stiffness_n_per_m", "float", 1e3, "N/mm",
-              "tangent stiffness of one pad's rubber at 4 N", CALIBRATED, above=0),
+              "tangent stiffness of one pad's rubber at 4 N",
+              f"{CALIBRATED}; no public figure for the pad alone. Range: in the rigid-object grasps of "
+              "peter-kiechle/tactile-sensors both pads together compress at most 1.3-2.7 mm at 4-5 N (one pad at "
+              "most 1.35 mm at 4.5 N: >= 4.8) and a whole finger has a secant stiffness of 2.6-7.4 N/mm, which the "
+              "default joints give up to 11 (python -m tactile_cli.experiment.calibrate --chain)", above=0,
+              plausible=PAD_STIFFNESS_RANGE),
     ParamSpec("pad_exponent", "pad_exponent", "float", 1.0, "",
               "rubber stiffening: F proportional to compression^n",
-              "assumed: a Hertz-like contact of a curved pad, n = 1.5 (no public figure)", above=0),
+              "assumed 1.5: no public figure; a Hertz-like curved pad (n = 1 / (2 gamma) >= 1.5 for the soft-finger "
+              "power law of Xydas and Kao 1999; a thin bonded layer under a flat face tends to 1)", above=0,
+              plausible=(1.2, 2.5)),
     ParamSpec("pad_max_stiffness_n_per_mm", "pad_max_stiffness_n_per_m", "float", 1e3, "N/mm",
               "where the rubber's stiffening stops (linear beyond)",
-              "project choice: the stiffest rubber the explicit 2 ms steps integrate stably", above=0),
+              "none (inf): no public figure of a limit; the power law holds up to the travel", above=0, finite=False),
     ParamSpec("pad_hysteresis", "pad_hysteresis", "float", 1.0, "",
               "rubber hysteresis: loading force (1 + h), unloading (1 - h) times the elastic force",
-              "assumed 10 % (no public figure for the pad; a common elastomer loss)", low=0, below=1),
+              "assumed 10 %: no public figure for the pad; a common elastomer loss", low=0, below=1,
+              plausible=(0, 0.15)),
     ParamSpec("pad_hysteresis_width", "pad_hysteresis_width", "float", 1.0, "",
               "compression change, relative to the compression, over which the rubber switches branch",
               "project choice", above=0),
     ParamSpec("pad_travel_mm", "pad_travel_m", "float", 1e-3, "mm", "largest rubber compression (then rigid)",
-              "assumed (no public figure)", above=0),
+              "no public figure; RobWorkSim's DSA model: 1.5 mm largest penetration; both pads together compress "
+              "at most 1.3-2.7 mm at 4-5 N in the grasp recordings of peter-kiechle/tactile-sensors", above=0,
+              plausible=(1, 2)),
     ParamSpec("pad_damping_ns_per_mm", "pad_damping_ns_per_m", "float", 1e3, "N s/mm", "rubber damping",
-              "project choice: stable explicit rubber at 2 ms steps (damping time 1-5 ms, far below an iteration)",
-              low=0),
+              PAD_DAMPING_SOURCE, low=0, plausible=PAD_DAMPING_RANGE),
     ParamSpec("pad_update_steps", "pad_update_steps", "int", 1, "steps",
               "physics steps between updates of the rubber's stiffness and hysteresis", "project choice", low=1),
-    FRICTION_SPEC,
+    replace(FRICTION_SPEC, source="assumed 1: no measurement of the pad; the paper: above its controller's 0.4 "
+                                  "(rubber fingertips); rubber on dry plastic or wood 0.6-1.2", plausible=(0.6, 1.2)),
     SOLVER_SPEC,
 )
