@@ -95,7 +95,7 @@ def test_normalise_is_strict_and_typed():
 @pytest.mark.parametrize("text, cli, expected", [
     ("[plant]\ndt_ms = inf\n", [], "{path}: [plant] dt_ms: dt_ms must be 0.01 ... 100 ms, got inf ms"),
     ("[sensor]\nframe_period_ms = 1e-6\n", [], "{path}: [sensor] frame_period_ms: the tactile frame period must be "
-                                               "at least one physics step (2 ms)"),
+                                               "at least one physics step (0.5 ms)"),
     ("[plant]\nsolver_iterations = 2147483648\n", [], "{path}: [plant] solver_iterations: solver_iterations must be "
                                                       "an integer 1 ... 1000, got 2147483648"),
     ("[plant]\nperiod_ms = 1e6\n", [], "{path}: [plant] period_ms: period_ms must be in (0, 10000] ms, "
