@@ -48,13 +48,17 @@ def _executor(out, workers, scheduler, quiet, failed: list):
               help="local worker processes")
 @option("--scheduler", default=None, default_text="none: local processes",
               help="address of a Dask scheduler to run on instead")
+@click.option("--oracle/--no-oracle", default=False, show_default=True,
+              help="also the runs with the true curvatures handed to the controller: rows oracle / without")
 @click.option("--format", "style", type=click.Choice(["markdown", "json"]), default="markdown", show_default=True)
 @click.option("--quiet", "-q", is_flag=True, help="no progress on stderr")
 @handle_errors
-def claim(objects, seeds, plant, output, workers, scheduler, style, quiet):
+def claim(objects, seeds, plant, output, workers, scheduler, oracle, style, quiet):
     """Paired runs per object and seed (same grasp and warm-up, then the same path with or
     without local curvatures), a matched-turning-speed variant and Table I's protocol in
     both orders; prints the variance ratio with a bootstrap 95 % interval and a verdict.
+    With --oracle, the paired runs with curvatures once more with the plant's true
+    curvatures in place of the estimates (an ablation), ratio and verdict beside.
 
     \b
     Example:
@@ -72,7 +76,7 @@ def claim(objects, seeds, plant, output, workers, scheduler, style, quiet):
                            "comma-separated")
     for name in names:  # every object, before the folder exists (the error names the object)
         make_object(name)
-    design = Design(names, seeds, plant)
+    design = Design(names, seeds, plant, oracle=oracle)
     runs = first_runs(design)
     out = checked_folder(output or f"claim-{plant}", "--output")
     rows = read_summary(out, design, runs)  # a finished experiment: its summary, not every recording

@@ -70,6 +70,9 @@ def simulate(config, output, force, quiet, **values):
                                                 f"(marked incomplete){also}")
     progress and progress.close()
     stdout_write(format_summary(summary, out, _span(out)))
+    if config.curvatures == "oracle":
+        warn("curvatures = oracle: stage 2 used the plant's true curvature at each contact, not the controller's "
+             "estimate (an ablation; recorded in the metadata)")
     if not summary.segments:
         raise DataError(f"{summary.reason}; nothing to manipulate (recording {out})")
     for text in slip_warnings(summary, config.plant.friction, config.controller.mu):

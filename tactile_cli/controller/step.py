@@ -81,7 +81,7 @@ def _no_fit(reason: str) -> FingerFit:
 def _finger_fit_record(est: FingerEstimate | None, used: bool, reason: str, center_w,
                        oracle: bool = False) -> FingerFit:
     if est is None:
-        return _no_fit(reason)
+        return replace(_no_fit(reason), oracle=True) if oracle else _no_fit(reason)
     fit = est.fit
     low, high = interval(fit)
     return FingerFit(
@@ -143,8 +143,10 @@ def step(
     """One iteration of Algorithm 1 (lines 3-16). Never raises on bad geometry.
 
     ``oracle_curvature``: per finger, a curvature (1/m) to use in stage 2 in place of the
-    estimate (None or nan for a finger: its estimate), e.g. the simulation's truth at the
-    contact for the oracle ablation; its circle is recorded with ``oracle`` set.
+    estimate (None for a finger: its estimate), e.g. the simulation's truth at the contact
+    for the oracle ablation; its circle is recorded with ``oracle`` set. A curvature that is
+    not a number (the oracle had no true contact for that finger) is not replaced by the
+    estimate: that finger takes the virtual circumference, recorded as the oracle's.
     """
     if target.segment != state.segment:  # a new call of Algorithm 1: E9 counters restart
         state = replace(state, segment=target.segment, segment_iterations=0, best_abs_eps=math.inf, since_best=0)
@@ -183,7 +185,11 @@ def step(
     if target.use_curvatures and k > params.window:
         for i, est in enumerate(fit_fingers(obs, params)):
             given = oracle_curvature[i] if oracle_curvature is not None else None
-            oracle = given is not None and math.isfinite(given)
+            oracle = given is not None
+            if oracle and given != given:
+                notes.append(f"finger {i + 1}: no true contact for the oracle, virtual circumference")
+                fits.append(_finger_fit_record(None, False, "oracle: no true contact", NAN2, True))
+                continue
             if oracle:
                 est = oracle_estimate(given, obs, i, params)
             r = est.radius_m

@@ -14,7 +14,11 @@ loses. This experiment compares the modes on equal terms, on the sweep machinery
   again with dgamma scaled by the ratio of the measured true turns per iteration (mean over
   the seeds, to 0.001 deg), and compared with the slower mode's paired runs;
 * **Table I's protocol, both orders**: ``+5c,-5c,+5,0`` (Table I) and ``+5,-5,+5c,0c``
-  (swapped), each half scored, to show what the order does.
+  (swapped), each half scored, to show what the order does;
+* **the oracle** (:attr:`Design.oracle`): the paired runs with curvatures once more with the
+  plant's true curvature at each contact handed to the controller (``curvatures =
+  oracle``), compared with the same runs without curvatures (which use no curvature, so
+  they are the estimated comparison's): what perfect curvatures would give.
 
 Per object: the mean force variance in each mode, their ratio with a percentile bootstrap
 95 % interval over seeds (paired), mean force and mean squared error about F_d, iterations
@@ -36,6 +40,8 @@ from . import table1
 from .scoring import ModeScore, score_recording
 
 WARM_UP = "+5"
+#: the key of an oracle run's scores: its protocol and this
+ORACLE_MARK = " oracle"
 SCORED_PATH = ("-5", "+0")
 ORDERS = {"table1": "+5c,-5c,+5,+0", "swapped": "+5,-5,+5c,+0c"}
 DEFAULT_OBJECTS = ("circle", "ellipse", "rounded-rectangle")
@@ -53,20 +59,35 @@ def paired_protocol(with_curvatures: bool) -> str:
 
 @dataclass(frozen=True)
 class Design:
-    """What to run: objects, seeds, the plant profile and any other run option (paper units)."""
+    """What to run: objects, seeds, the plant profile and any other run option (paper units);
+    ``oracle``: also the paired runs with the true curvatures (the oracle rows)."""
 
     objects: tuple[str, ...] = DEFAULT_OBJECTS
     seeds: int = DEFAULT_SEEDS
     plant: str = "sdh2"
     values: dict = field(default_factory=dict)
+    oracle: bool = False
 
 
 def first_runs(design: Design) -> list[sweep_grid.Run]:
-    """The paired runs and both orders of Table I's protocol, every object x seed."""
+    """The paired runs and both orders of Table I's protocol, every object x seed (and the
+    oracle's paired runs with curvatures, when the design asks for them)."""
     protocols = [paired_protocol(True), paired_protocol(False), *ORDERS.values()]
     g = sweep_grid.make_grid({"parameters": {"protocol": protocols}}, None, design.objects, design.seeds,
                              {**design.values, "plant": design.plant})
+    return sweep_grid.expand(g) + (oracle_runs(design) if design.oracle else [])
+
+
+def oracle_runs(design: Design) -> list[sweep_grid.Run]:
+    """The paired runs with curvatures, the true ones handed to the controller."""
+    g = sweep_grid.make_grid({}, None, design.objects, design.seeds,
+                             {**design.values, "plant": design.plant, "protocol": paired_protocol(True),
+                              "curvatures": "oracle"})
     return sweep_grid.expand(g)
+
+
+def _is_oracle(run) -> bool:
+    return dict(run.parameters).get("curvatures") == "oracle"
 
 
 def matched_runs(design: Design, obj: str, fast_with: bool, dgamma_deg: float) -> list[sweep_grid.Run]:
@@ -85,9 +106,9 @@ def _scores(runs, out_dir, scored_of: Callable[[str], set | None]) -> dict[tuple
         if not path.is_file():
             continue
         rec = read_recording(path)
-        protocol = dict(run.parameters)["protocol"]
+        protocol = dict(run.parameters)["protocol"] + (ORACLE_MARK if _is_oracle(run) else "")
         out[(run.object, protocol, run.seed)] = score_recording(rec, run.config.controller.force_target_n,
-                                                                scored_of(protocol))
+                                                                scored_of(protocol.removesuffix(ORACLE_MARK)))
     return out
 
 
@@ -166,6 +187,11 @@ def per_object(design: Design, first: dict, matched, obj: str, name: str, f_d: f
                                     {s: v[False] for s, v in both.items() if False in v}, f_d)
     row = {"object": name, "plant": design.plant, "seeds": design.seeds, "paired": paired, "orders": orders,
            "verdict": verdict(paired["ratio"], paired["ratio_ci95"], paired)}
+    if design.oracle:
+        scores = got(paired_protocol(True) + ORACLE_MARK)
+        oracle = _comparison({s: v[True] for s, v in scores.items() if True in v}, by_mode[False], f_d)
+        row["oracle"] = oracle
+        row["oracle_verdict"] = verdict(oracle["ratio"], oracle["ratio_ci95"], oracle)
     if matched is not None:
         fast_with, dgamma, scores = matched
         fast = {s: v[fast_with] for s, v in scores.items() if fast_with in v}

@@ -46,6 +46,20 @@ def _figures(rows: list[dict]) -> list[tuple[str, list[str]]]:
     add("iterations with a local curvature in use (with)",
         lambda r: fmt(_get(paired(r), "with", "curvature_iterations"), ".0f"))
     add("seed pairs", lambda r: str(paired(r)["pairs"]))
+    if any("oracle" in r for r in rows):
+        oracle = lambda r: r.get("oracle")  # noqa: E731
+        add("oracle: force variance with true curvatures [N^2]",
+            lambda r: fmt(_get(oracle(r), "with", "force_variance_n2"), ".4f"))
+        add("**ratio oracle / without** (95 % CI)", lambda r: f"**{_ratio(oracle(r))}**")
+        add("oracle: mean F_k / MSE about F_d [N, N^2]",
+            lambda r: _pair(_get(oracle(r), "with", "mean_force_n"), _get(oracle(r), "with", "force_mse_n2"),
+                            ".4f"))
+        add("oracle: iterations / with a true curvature in use",
+            lambda r: _pair(_get(oracle(r), "with", "iterations"), _get(oracle(r), "with", "curvature_iterations"),
+                            ".0f"))
+        add("oracle: true turn per iteration [deg]",
+            lambda r: fmt(_get(oracle(r), "with", "turn_per_iteration_deg"), ".3f"))
+        add("oracle: seed pairs", lambda r: str(oracle(r)["pairs"]) if oracle(r) else "-")
     add("matched speed: mode slowed, its dgamma [deg]",
         lambda r: f"{r['matched']['scaled_mode']}, {r['matched']['dgamma_deg']:.3f}" if "matched" in r else "-")
     add("matched speed: ratio with / without (95 % CI)", lambda r: _ratio(r.get("matched")))
@@ -77,9 +91,14 @@ def format_claim(rows: list[dict], style: str = "markdown") -> str:
     lines.append("")
     lines.append("Paired runs: a fresh grasp, +5 deg without curvatures (not scored), then -5 and 0 deg in one "
                  "mode; ratio = mean variance with / mean variance without, percentile bootstrap over seeds.")
+    if any("oracle" in r for r in rows):
+        lines.append("Oracle: the runs with curvatures again, the plant's true curvature at each contact handed to "
+                     "the controller in place of its estimate (an ablation), against the same runs without.")
     for r in rows:
         line = f"Verdict, {r['object']}: {r['verdict']}"
         if "matched_verdict" in r:
             line += f"; at matched turning speed: {r['matched_verdict']}"
+        if "oracle_verdict" in r:
+            line += f"; oracle / without: {r['oracle_verdict']}"
         lines.append(line + ".")
     return "\n".join(lines)

@@ -139,6 +139,18 @@ class TruthRecord:
     contact_radius_m: np.ndarray  # (2,) true local radius of curvature there (inf = flat)
     contact_force_n: np.ndarray  # (2,) true normal force on each pad
 
+    def contact_curvature_per_m(self, finger: int) -> float:
+        """The true local curvature (1/m) of the outline at a finger's contact: 1 / radius, 0
+        on a flat part, inf at a corner (radius 0), nan without a contact."""
+        return curvature_of_radius(float(self.contact_radius_m[finger]))
+
+
+def curvature_of_radius(radius_m: float) -> float:
+    """1 / radius: 0 for an infinite radius (flat), inf for 0 (a corner), nan for nan."""
+    if radius_m != radius_m:
+        return math.nan
+    return 1.0 / radius_m if radius_m > 0 else math.inf
+
 
 @dataclass(frozen=True)
 class TimingRecord:

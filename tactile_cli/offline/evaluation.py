@@ -88,8 +88,7 @@ class Evaluator:
             self._fitted += 1
             for i in range(2):
                 est = it.fits[i]
-                r = truth.contact_radius_m[i]
-                k_true = 1.0 / r if r > 0 else math.inf
+                k_true = truth.contact_curvature_per_m(i)
                 if est.usable:
                     self._usable[i] += 1
                 if est.fit.ok and math.isfinite(k_true) and k_true > 0:
@@ -151,6 +150,7 @@ class OnlineCheck:
     rtol: float = FLOAT_TOLERANCE[0]
     atol: float = FLOAT_TOLERANCE[1]
     beyond: int = 0  # values outside the tolerance
+    oracle: int = 0  # circles the controller was given (the oracle ablation), not compared
 
     @property
     def max_abs_diff(self) -> float:
@@ -166,8 +166,10 @@ class OnlineChecker:
     """The circles of ``/manipulation/step`` against the offline ones at the same stamps.
 
     Every online fit that was computed (``n_points > 0``) is compared: the ok/used flags must
-    match and radius, curvature and centre (O) must agree within ``tol``. Steps and
-    iterations come in stamp order (a merge, no table of either).
+    match and radius, curvature and centre (O) must agree within ``tol``; a circle the
+    controller was given (``oracle``: the ablation's true curvature) is not an estimate to
+    compare, only counted (``oracle``). Steps and iterations come in stamp order (a merge,
+    no table of either).
     """
 
     def __init__(self, steps, tol: tuple[float, float] = FLOAT_TOLERANCE):
@@ -176,7 +178,7 @@ class OnlineChecker:
         self.rtol, self.atol = tol
         self.worst = {"radius_m": 0.0, "curvature_per_m": 0.0, "center_o_m": 0.0}
         self.worst_rel = 0.0
-        self.compared = self.flags = self.missing = self.beyond = 0
+        self.compared = self.flags = self.missing = self.beyond = self.oracle = 0
 
     def add(self, it) -> None:
         """One offline iteration (in stamp order)."""
@@ -186,6 +188,9 @@ class OnlineChecker:
 
     def _compare(self, step, it) -> None:
         for i, online in enumerate(step.fits):
+            if online.oracle:  # given, not estimated
+                self.oracle += 1
+                continue
             if online.n_points == 0:  # stage 1, curvatures off or an unusable sample: no fit online
                 continue
             fits = (it.online or it.fits) if it is not None else ()  # the causal estimate where fits are offline
@@ -212,7 +217,7 @@ class OnlineChecker:
             self._compare(step, None)
         w = self.worst
         return OnlineCheck(self.compared, self.flags, self.missing, w["radius_m"], w["curvature_per_m"],
-                           w["center_o_m"], self.worst_rel, self.rtol, self.atol, self.beyond)
+                           w["center_o_m"], self.worst_rel, self.rtol, self.atol, self.beyond, self.oracle)
 
 
 def online_check(steps, result, tol: tuple[float, float] = FLOAT_TOLERANCE) -> OnlineCheck:

@@ -301,6 +301,9 @@ def fit_file(path, method: str | None = None, window: int | None = None,
                    if not (joint_stiffness_nm_per_rad is not None and getattr(a, "about", "") == "joint_stiffness")
                    and not (given and getattr(a, "about", "") == "pad_calibration")]
         warnings = [*assumed, *rec.warnings]
+        if info.curvatures == "oracle":
+            warnings.append("an oracle run: its controller's stage 2 was given the simulation's true curvatures "
+                            "(curvatures = oracle), not estimates; the offline fit estimates them as usual")
         if summary.concave():
             a, b = rec.pads
             warnings.append(Advice(f"both fingers' circles are concave (negative curvature) in most usable fits, as "

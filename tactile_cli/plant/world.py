@@ -192,6 +192,9 @@ class Plant:
         :meth:`release_object`.
     """
 
+    #: :meth:`truth` gives the true contacts and the outline's radius there (the oracle ablation needs them)
+    has_truth = True
+
     def __init__(self, geom: HandGeometry, params, layout: PadLayout, sensor, spec: ObjectSpec, q_open, object_pose,
                  rng: np.random.Generator):
         self.profile = profile_for(params, sensor)

@@ -147,7 +147,8 @@ def _topics_only(path, selection, problem: Exception) -> dict:
             "default_pads": list(DRIVER_PADS), "calibration": _calibration(meta, info, selection),
             "assumptions": [str(a) for a in info.assumptions],
             "truth": TOPIC_POSE in src.topics and TOPIC_CONTACTS in src.topics,
-            "status": status_data(info.status), "run": meta.get(META_RUN, {}), "warnings": [],
+            "status": status_data(info.status), "run": meta.get(META_RUN, {}), "curvatures": info.curvatures,
+            "warnings": [],
             "problem": str(problem), "problem_setting": getattr(problem, "field", None),
         }
 
@@ -201,6 +202,7 @@ def _describe(path, selection: Selection | None) -> dict:
             "truth": TOPIC_POSE in src.topics and TOPIC_CONTACTS in src.topics,
             "status": status_data(rec.info.status),
             "run": meta.get(META_RUN, {}),
+            "curvatures": rec.info.curvatures,
             "warnings": list(rec.warnings),
             "problem": None, "problem_setting": None,
         }

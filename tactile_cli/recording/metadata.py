@@ -177,6 +177,13 @@ class RecordingInfo:
     def has_run(self) -> bool:
         return bool(self.run)
 
+    @property
+    def curvatures(self) -> str:
+        """The curvatures the run's stage 2 used: ``"oracle"`` (the simulation's truth handed to
+        the controller, an ablation) or ``"estimated"`` (the controller's own; also a recording
+        that does not say)."""
+        return self.run.get("curvatures", "estimated")
+
 
 #: how a field that may be unset (default None) is typed, by its annotation's first type
 _UNSET_KINDS = {"float": 0.0, "int": 0, "str": "", "tuple": (0.0, 0.0)}

@@ -21,6 +21,9 @@ from ..plant.profiles import DEFAULT_PROFILE, PROFILES, profile_for
 
 #: what the fingers can turn an object: protocol targets beyond this are refused
 MAX_PROTOCOL_DEG = 30.0
+#: the curvatures stage 2 uses: the controller's estimates, or (an ablation) the plant's
+#: true curvature at each contact of the same iteration, handed to the controller
+CURVATURES = ("estimated", "oracle")
 
 
 @dataclass(frozen=True)
@@ -110,6 +113,8 @@ class RunConfig:
     (:meth:`~tactile_cli.plant.profile.Profile.grasp` of the defaults). The controller's
     hand calibration and curvature estimate left unset (None) are the simulated hand's
     nominal ones (:func:`tactile_cli.estimation.calibration.nominal`): a set value wins.
+    ``curvatures``: ``"estimated"`` (Algorithm 1) or ``"oracle"``, the ablation in which the
+    runner hands the controller the plant's true curvature at each contact (:data:`CURVATURES`).
     """
 
     spec: ObjectSpec
@@ -124,9 +129,12 @@ class RunConfig:
     max_iterations_per_segment: int = 400
     drop_distance_m: float = 0.015
     profile: str | None = None
+    curvatures: str = "estimated"
 
     def __post_init__(self) -> None:
         self._resolve_profile()
+        if self.curvatures not in CURVATURES:
+            raise ParameterError("curvatures", f"curvatures must be {' or '.join(CURVATURES)}, got {self.curvatures!r}")
         if isinstance(self.seed, bool) or not isinstance(self.seed, int) or not 0 <= self.seed < 2 ** 63:
             raise ParameterError("seed", f"seed must be an integer 0 ... 2**63 - 1, got {self.seed!r}")
         limit = self.max_iterations_per_segment

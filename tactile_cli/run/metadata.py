@@ -44,6 +44,8 @@ def encode_run(config: RunConfig) -> dict[str, str]:
         "drop_distance_mm": repr(config.drop_distance_m * 1e3),
         "plant": config.profile,
     }
+    if config.curvatures != "estimated":  # an ablation, said (a recording without the key used its estimates)
+        meta["curvatures"] = config.curvatures
     meta.update({f"controller.{k}": repr(v) for k, v in config.controller.as_dict().items()})
     meta.update({f"paper.{k}": repr(v) for k, v in config.controller.to_paper_units().items()})
     meta.update({f"plant.{k}": repr(v) for k, v in asdict(config.plant).items()})

@@ -35,7 +35,7 @@ from typing import Any
 
 import numpy as np
 
-from .config import PAPER_PROTOCOL, RunConfig, format_protocol, parse_protocol
+from .config import CURVATURES, PAPER_PROTOCOL, RunConfig, format_protocol, parse_protocol
 from ..errors import ObjectError, ParameterError
 from .grasp import grasp_pose
 from ..model.objects import DEFAULT_CORNER_RADIUS_M, DEFAULTS as OBJECT_DEFAULTS, make_object
@@ -62,6 +62,9 @@ RUN_SPECS = (
     ParamSpec("seed", "seed", "int", 1, "", "random seed (object pose, sensor noise)"),
     ParamSpec("plant", "plant", "str", None, "", f"plant profile: {' or '.join(PLANT_PROFILES)}",
               choices=PLANT_PROFILES),
+    ParamSpec("curvatures", "curvatures", "str", None, "", "local curvatures of stage 2: the controller's "
+              "estimates, or oracle: the plant's true curvature at each contact (an ablation; simulated runs only)",
+              choices=CURVATURES),
 )
 #: tables of a TOML file / prefixes of a grid key, and their parameters (every profile's)
 TABLES = {"plant": spec_union("plant"), "sensor": spec_union("sensor")}
@@ -110,7 +113,7 @@ def defaults() -> dict[str, Any]:
     out = {"object": "ellipse", "size": sizes, "mass_g": (next(iter(masses)) * 1e3 if len(masses) == 1 else None),
            "corner_radius_mm": f"{DEFAULT_CORNER_RADIUS_M * 1e3:g}, at most 0.4 x the smaller side",
            "protocol": format_protocol(PAPER_PROTOCOL), "gravity": True, "max_iterations": limit, "seed": 0,
-           "plant": DEFAULT_PROFILE}
+           "plant": DEFAULT_PROFILE, "curvatures": CURVATURES[0]}
     out.update(ControllerParams().to_paper_units())
     out["fit_method"] = "the one that measures best on the plant: pad on sdh2, rolling on ideal"
     for spec in CALIBRATION_SPECS:  # the hand calibration: the simulated hand's nominal figures
@@ -160,6 +163,7 @@ def run_config(values: dict[str, Any]) -> RunConfig:
     max_iterations = v.pop("max_iterations", None)
     seed = v.pop("seed", None)
     profile = PROFILES[v.pop("plant", None) or DEFAULT_PROFILE]
+    curvatures = v.pop("curvatures", None) or CURVATURES[0]
     tables = {t: {k.partition(".")[2]: x for k, x in v.items() if k.startswith(f"{t}.")} for t in TABLES}
     controller = apply_specs(ControllerParams(), CONTROLLER_SPECS,
                              {k: x for k, x in v.items() if "." not in k})
@@ -169,7 +173,7 @@ def run_config(values: dict[str, Any]) -> RunConfig:
         plant = replace(plant, gravity_m_s2=(0.0, 0.0))
     sensor = apply_specs(sensor_base, _profile_specs(profile, "sensor", tables["sensor"]), tables["sensor"])
     config = RunConfig(spec, controller=controller, plant=plant, sensor=sensor, seed=0 if seed is None else seed,
-                       profile=profile.name)
+                       profile=profile.name, curvatures=curvatures)
     if protocol is not None:
         config = replace(config, protocol=parse_protocol(protocol))
     if max_iterations is not None:

@@ -4,7 +4,9 @@ One loop owns the run: measure (joints + texels) -> controller step -> command t
 -> let them move for the motion time -> next iteration, until each protocol segment's
 termination condition; every measurement, step, truth sample and timing goes to the sink
 (the recording). The controller never sees the plant; the runner reads the plant's truth
-only to record it and to detect a dropped object or diverged physics.
+only to record it and to detect a dropped object or diverged physics, and, in the oracle
+ablation alone (``curvatures = "oracle"``), to hand stage 2 the true curvature at each
+contact of the same iteration through the step's explicit, recorded ``oracle_curvature``.
 """
 
 from __future__ import annotations
@@ -17,6 +19,7 @@ import numpy as np
 
 from .config import RunConfig, Segment
 from ..controller.step import ControllerState, Target, step
+from ..errors import ParameterError
 from ..estimation.noslip import FrictionNeeded
 from .grasp import blind_grasp, grasp_pose
 from ..model.outcomes import Kind, Stop, Termination
@@ -124,6 +127,7 @@ def run(config: RunConfig, sink=None, progress=None, stop_requested=None) -> Run
     """
     sink = sink or NullSink()
     plant, a0 = make_plant(config)
+    check_oracle(config, plant)
     wall = dict.fromkeys(("physics", "sensor", "controller", "logging", "grasp"), 0.0)
     t0 = time.perf_counter()
     drop = config.drop_distance_m
@@ -158,9 +162,22 @@ def run(config: RunConfig, sink=None, progress=None, stop_requested=None) -> Run
                       WallTimes(**wall), plant.steps)
 
 
+def check_oracle(config: RunConfig, plant) -> None:
+    """ParameterError (``curvatures``) when the oracle is asked of a plant without truth."""
+    if config.curvatures == "oracle" and not getattr(plant, "has_truth", False):
+        raise ParameterError("curvatures = oracle needs the plant's true contacts, and this plant has no truth "
+                             "(the oracle is for simulated runs only)", field="curvatures")
+
+
+def oracle_curvatures(truth) -> tuple[float, float]:
+    """The true curvature (1/m) of the object's outline at each finger's true contact."""
+    return truth.contact_curvature_per_m(0), truth.contact_curvature_per_m(1)
+
+
 def _segment(plant, state, target, config, sink, wall, progress, stop_requested, start_pose):
     """Iterate one protocol segment until it stops; returns (state, its steps, its Stop)."""
     steps: list[StepRecord] = []
+    oracle = config.curvatures == "oracle"
     while True:
         if stop_requested is not None and stop_requested():
             raise KeyboardInterrupt
@@ -168,7 +185,8 @@ def _segment(plant, state, target, config, sink, wall, progress, stop_requested,
         meas = plant.measure()
         truth = plant.truth()
         t_b = time.perf_counter()
-        state, cmd = step(state, meas, target, config.controller, config.hand, config.layout)
+        state, cmd = step(state, meas, target, config.controller, config.hand, config.layout,
+                          oracle_curvatures(truth) if oracle else None)
         t_c = time.perf_counter()
         sink.write_measurement(meas)
         sink.write_truth(truth)
@@ -246,4 +264,5 @@ def simulate(config: RunConfig, output, progress=None, stop_requested=None, forc
     return summary
 
 
-__all__ = ["RunSummary", "SegmentSummary", "WallTimes", "NullSink", "make_plant", "run", "run_status", "simulate"]
+__all__ = ["RunSummary", "SegmentSummary", "WallTimes", "NullSink", "check_oracle", "make_plant", "oracle_curvatures",
+           "run", "run_status", "simulate"]

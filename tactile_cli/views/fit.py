@@ -159,7 +159,10 @@ def format_fit_table(report: FitReport) -> str:
                       f"{r.params.mu:.2f}); the orientation estimate and the mapping assume rolling without slip"]
     if report.online is not None:
         o = report.online
-        if not o.compared:
+        if not o.compared and o.oracle:
+            lines += ["", f"online circles (/manipulation/step): {o.oracle} given by the oracle (true curvatures), "
+                          "none estimated to compare"]
+        elif not o.compared:
             lines += ["", "online circles (/manipulation/step): none (the run never reached stage 2)"]
         else:
             verdict = (f"agree within the cross-platform tolerance (relative {o.rtol:.0e})" if o.agree else

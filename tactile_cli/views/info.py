@@ -6,7 +6,7 @@ from __future__ import annotations
 from .formats import dumps, fmt
 
 #: the run parameters the text shows (all of them are in the JSON)
-RUN_KEYS = ("object", "protocol", "seed", "paper.force_n", "paper.window", "paper.fit_method", "paper.estimator",
+RUN_KEYS = ("object", "protocol", "seed", "curvatures", "paper.force_n", "paper.window", "paper.fit_method", "paper.estimator",
             "paper.lambda_mm_per_n", "paper.dgamma_deg", "paper.mu", "tool_version")
 
 
