@@ -18,6 +18,7 @@ BENCHMARKS = {
     "sweep": "benchmarks.sweep",
     "reliability": "benchmarks.reliability",
     "converge": "benchmarks.converge",
+    "mechanism": "benchmarks.mechanism",
 }
 
 
