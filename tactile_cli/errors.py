@@ -11,17 +11,8 @@ all classes::
 * ``path``: the file or folder it is about;
 * ``key``: the key inside a file (a config or grid file's key, a metadata key).
 
-Until every call site is converted, a class also takes the positional order it took before
-(:attr:`TactileError._LEGACY`; one positional argument is always the message): such calls
-remain in controller/params.py, plant/ (ideal/params.py, ideal/sensor.py, sdh2/dsa.py,
-sdh2/params.py), run/config.py, run/grasp.py, specs.py and model/objects.py
-(``ParameterError`` / ``ObjectError`` ``(field, message[, path])``), recording/
-(containers.py, metadata.py, reader.py, samples.py, topics.py: ``RecordingError(message,
-path)``, ``SelectionError(message, path, field[, value])``, ``MissingTopicError(message,
-path, msgtype)``; writer.py: ``OutputError(path, message)``) and sweep/execute.py
-(``GridError(message, key)``). ``SelectionError`` and ``MissingTopicError`` are still
-importable from :mod:`tactile_cli.recording.reader`, ``ReplayError`` from
-:mod:`tactile_cli.views.replay_viewer`.
+``ReplayError`` is also importable from :mod:`tactile_cli.views.replay_viewer`,
+``SelectionError`` and ``MissingTopicError`` from :mod:`tactile_cli.recording.reader`.
 
 A few classes carry more, also by keyword: :class:`SelectionError` ``value`` (the value of
 ``field`` that would resolve it), :class:`MissingTopicError` ``msgtype``,
@@ -67,22 +58,8 @@ class TactileError(Exception):
     carries them between processes) with all their attributes.
     """
 
-    #: the order of the positional arguments the class took before the one order above
-    #: (call sites not yet converted, listed in the module docstring, still pass them so);
-    #: one positional argument is always the message
-    _LEGACY: tuple[str, ...] = ("message",)
-
-    def __init__(self, *args, field: str | None = None, path=None, key: str | None = None, **extra):
-        if len(args) > 1:
-            if len(args) > len(self._LEGACY):
-                raise TypeError(f"{type(self).__name__} takes (message, *, field=, path=, key=), got {args!r}")
-            named = dict(zip(self._LEGACY, args))
-            args = (named.pop("message"),)
-            field, path, key = named.pop("field", field), named.pop("path", path), named.pop("key", key)
-            extra = {**named, **extra}
-        if len(args) != 1:
-            raise TypeError(f"{type(self).__name__} takes one message, got {len(args)}")
-        self.message = str(args[0])
+    def __init__(self, message, *, field: str | None = None, path=None, key: str | None = None, **extra):
+        self.message = str(message)
         self.field, self.path, self.key = field, path, key
         for name, value in extra.items():
             if name not in self._EXTRA:
@@ -118,13 +95,11 @@ class ParameterError(TactileError, ValueError):
     ``"plant.dt_ms"``), or the SI field name of a dataclass when no key exists.
     """
 
-    _LEGACY = ("field", "message")
 
 
 class ObjectError(ParameterError):
     """An object specification is invalid (``field``: ``object``, ``size``, ``mass_g``, ...)."""
 
-    _LEGACY = ("field", "message", "path")
 
 
 class ObjectFileError(ObjectError):
@@ -146,7 +121,6 @@ class ConfigError(TactileError, ValueError):
 class GridError(TactileError, ValueError):
     """A sweep grid is invalid (a usage error): one line naming the key, cell or file."""
 
-    _LEGACY = ("message", "key")
 
 
 class SweepError(TactileError):
@@ -156,21 +130,18 @@ class SweepError(TactileError):
 class RecordingError(TactileError):
     """A recording is missing, unreadable or holds bad data (one line naming the file)."""
 
-    _LEGACY = ("message", "path")
 
 
 class SelectionError(RecordingError):
     """The topics or pads to read are ambiguous or absent; ``field`` is the setting to give
     (``value``: the value that would do, when the reader knows it)."""
 
-    _LEGACY = ("message", "path", "field", "value")
     _EXTRA = {"value": None}
 
 
 class MissingTopicError(RecordingError):
     """The recording has no topic of a type the reading needs (``msgtype``)."""
 
-    _LEGACY = ("message", "path", "msgtype")
     _EXTRA = {"msgtype": None}
 
 
@@ -178,12 +149,12 @@ class OutputError(TactileError):
     """An output file or folder cannot or must not be written (``path``); ``exists``: it
     is there and the writer was not allowed to replace it."""
 
-    _LEGACY = ("path", "message")
     _EXTRA = {"exists": False}
 
 
 class ReplayError(TactileError):
-    """The viewer cannot be shown (no display, viewer failed to start); one line."""
+    """The viewer cannot be shown (no display, viewer failed to start); one line. ``field``:
+    the option that writes the replay to a file instead."""
 
 
 #: the exit status of each error class (the module docstring's table; a test checks both)

@@ -185,8 +185,8 @@ class ParamSpec:
     def check(self, value: Any, prefix: str = "") -> None:
         """ParameterError (field ``prefix + key``) unless :meth:`accepts` ``value``."""
         if not self.accepts(value):
-            raise ParameterError(prefix + self.key, f"{self.label or self.key} must be {self.requirement()}, "
-                                                    f"got {self.given(value)}")
+            raise ParameterError(f"{self.label or self.key} must be {self.requirement()}, "
+                                                    f"got {self.given(value)}", field=prefix + self.key)
 
 
 def _is_number(value: Any) -> bool:
@@ -225,6 +225,6 @@ def apply_specs(base, specs: tuple[ParamSpec, ...], values: dict[str, Any]):
             continue
         spec = by_key.get(key)
         if spec is None:
-            raise ParameterError(key, f"unknown parameter {key!r}")
+            raise ParameterError(f"unknown parameter {key!r}", field=key)
         changes[spec.field] = spec.to_si(value)
     return replace(base, **changes)

@@ -25,7 +25,7 @@ from pathlib import Path
 
 import click
 
-from ..errors import ObjectFileError, OutputError, SelectionError, TactileError, exit_status
+from ..errors import ObjectFileError, OutputError, ReplayError, SelectionError, TactileError, exit_status
 
 
 class DataError(click.ClickException):
@@ -95,6 +95,8 @@ def describe(exc: TactileError) -> str:
         if flag is not None and not given(exc.field):
             text += f" with {flag}" + (f" {exc.value}" if exc.value is not None else "")
         return text
+    if isinstance(exc, ReplayError) and exc.field:  # no viewer: the file instead
+        return f"{text}: use {flag_of(exc.field)} OUT.rrd and open it where there is a display (rerun OUT.rrd)"
     if isinstance(exc, OutputError):
         flag = option_flag("force")
         return f"{text} (use {flag} to overwrite)" if exc.exists and flag else text

@@ -124,9 +124,10 @@ class ControllerParams:
     def __post_init__(self) -> None:
         check_fields(self, CONTROLLER_SPECS)
         if self.min_fit_radius_m >= self.max_fit_radius_m:
-            raise ParameterError("min_fit_radius_mm", "min_fit_radius_m must be smaller than max_fit_radius_m "
+            raise ParameterError("min_fit_radius_m must be smaller than max_fit_radius_m "
                                                       f"({self.max_fit_radius_m * 1e3:g} mm), got "
-                                                      f"{self.min_fit_radius_m * 1e3:.12g} mm")
+                                                      f"{self.min_fit_radius_m * 1e3:.12g} mm",
+                                 field="min_fit_radius_mm")
 
     @cached_property
     def usability(self) -> UsabilityRule:

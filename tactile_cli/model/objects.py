@@ -145,28 +145,30 @@ def validate_polygon(vertices_m: np.ndarray, source: str) -> np.ndarray:
     """Check an outline and return it centred on its centroid, counter-clockwise."""
     v = np.asarray(vertices_m, dtype=float)
     if v.ndim != 2 or v.shape[1] != 2:
-        raise ObjectError("object", f"{source}: expected a list of [x, y] points", source)
+        raise ObjectError(f"{source}: expected a list of [x, y] points", field="object", path=source)
     if len(v) >= 2 and np.allclose(v[0], v[-1]):
         v = v[:-1]
     if len(v) < 3:
-        raise ObjectError("object", f"{source}: an outline needs at least 3 points, got {len(v)}", source)
+        raise ObjectError(f"{source}: an outline needs at least 3 points, got {len(v)}", field="object", path=source)
     if not np.all(np.isfinite(v)):
-        raise ObjectError("object", f"{source}: outline has non-finite coordinates", source)
+        raise ObjectError(f"{source}: outline has non-finite coordinates", field="object", path=source)
     one_way, once = _turns(v)
     if not once or not one_way and len(v) <= 2000:  # name the crossing edges (the search is O(n^2))
         crossing = _first_crossing(v)
         if crossing is not None:
             i, j = crossing
-            raise ObjectError("object", f"{source}: outline is self-intersecting (edges {i} and {j} cross)", source)
+            raise ObjectError(f"{source}: outline is self-intersecting (edges {i} and {j} cross)",
+                              field="object", path=source)
     area = _polygon_area(v)
     if abs(area) < 1e-8:
-        raise ObjectError("object", f"{source}: outline has no area", source)
+        raise ObjectError(f"{source}: outline has no area", field="object", path=source)
     if area < 0:
         v = v[::-1]
     edges = np.roll(v, -1, axis=0) - v
     cross = edges[:, 0] * np.roll(edges, -1, axis=0)[:, 1] - edges[:, 1] * np.roll(edges, -1, axis=0)[:, 0]
     if np.any(cross < -1e-12):
-        raise ObjectError("object", f"{source}: outline is not convex (the plant models convex rigid objects)", source)
+        raise ObjectError(f"{source}: outline is not convex (the plant models convex rigid objects)",
+                          field="object", path=source)
     # centroid of the polygon area
     x, y = v[:, 0], v[:, 1]
     c = x * np.roll(y, -1) - np.roll(x, -1) * y
@@ -191,12 +193,12 @@ def parse_size(text: str | None) -> tuple[float, float] | None:
     try:
         values = [float(p) for p in parts]
     except ValueError:
-        raise ObjectError("size", f"{text!r}: expected WIDTHxHEIGHT in mm, e.g. 40x25") from None
+        raise ObjectError(f"{text!r}: expected WIDTHxHEIGHT in mm, e.g. 40x25", field="size") from None
     if len(values) == 1:
         values = values * 2
     if len(values) != 2 or not all(math.isfinite(v) and MIN_SIZE_M * 1e3 <= v <= MAX_SIZE_M * 1e3 for v in values):
-        raise ObjectError("size", f"{text!r}: width and height must be between {MIN_SIZE_M * 1e3:g} and "
-                                  f"{MAX_SIZE_M * 1e3:g} mm")
+        raise ObjectError(f"{text!r}: width and height must be between {MIN_SIZE_M * 1e3:g} and "
+                                  f"{MAX_SIZE_M * 1e3:g} mm", field="size")
     return values[0] * 1e-3, values[1] * 1e-3
 
 
@@ -207,59 +209,60 @@ def make_object(name: str, size: str | None = None, mass_g: float | None = None,
     The JSON file holds ``{"points": [[x, y], ...]}`` or a bare list of points (mm).
     """
     if mass_g is not None and not (math.isfinite(mass_g) and 0 < mass_g <= 2000):
-        raise ObjectError("mass_g", f"{mass_g!r}: must be in (0, 2000] g")
+        raise ObjectError(f"{mass_g!r}: must be in (0, 2000] g", field="mass_g")
     path = Path(name)
     if name not in BUILTIN and (path.suffix.lower() == ".json" or path.exists()):
         if not path.is_file():
-            raise ObjectError("object", f"{name}: object file does not exist", name)
+            raise ObjectError(f"{name}: object file does not exist", field="object", path=name)
         try:
             data = json.loads(path.read_text())
         except (OSError, UnicodeDecodeError, json.JSONDecodeError) as exc:
-            raise ObjectFileError("object", f"{name}: not a JSON object file ({exc})", name) from None
+            raise ObjectFileError(f"{name}: not a JSON object file ({exc})", field="object", path=name) from None
         if size is not None:
-            raise ObjectError("size", f"{size!r} does not apply to {name}: an outline has its own size")
+            raise ObjectError(f"{size!r} does not apply to {name}: an outline has its own size", field="size")
         if corner_radius_mm is not None:
-            raise ObjectError("corner_radius_mm", f"{corner_radius_mm!r} does not apply to {name} (rounded "
-                                                  "rectangles only)")
+            raise ObjectError(f"{corner_radius_mm!r} does not apply to {name} (rounded "
+                                                  "rectangles only)", field="corner_radius_mm")
         pts = data.get("points") if isinstance(data, dict) else data
         if not _numbers(pts):
-            raise ObjectFileError("object", f"{name}: 'points' must be a list of [x, y] in mm", name)
+            raise ObjectFileError(f"{name}: 'points' must be a list of [x, y] in mm", field="object", path=name)
         try:
             verts = np.asarray(pts, dtype=float) * 1e-3
         except (TypeError, ValueError, OverflowError):
-            raise ObjectFileError("object", f"{name}: 'points' must be a list of [x, y] in mm", name) from None
+            raise ObjectFileError(f"{name}: 'points' must be a list of [x, y] in mm", field="object",
+                                  path=name) from None
         try:
             v = validate_polygon(verts, name)
         except ObjectError as exc:
-            raise ObjectFileError("object", str(exc), name) from None
+            raise ObjectFileError(str(exc), field="object", path=name) from None
         w, h = float(np.ptp(v[:, 0])), float(np.ptp(v[:, 1]))
         if not (MIN_SIZE_M <= w <= MAX_SIZE_M and MIN_SIZE_M <= h <= MAX_SIZE_M):
-            raise ObjectFileError("object", f"{name}: the outline is {w * 1e3:.1f} x {h * 1e3:.1f} mm; the hand holds "
-                                            f"objects {MIN_SIZE_M * 1e3:g} to {MAX_SIZE_M * 1e3:g} mm wide and high", name)
+            raise ObjectFileError(f"{name}: the outline is {w * 1e3:.1f} x {h * 1e3:.1f} mm; the hand holds "
+                                            f"objects {MIN_SIZE_M * 1e3:g} to {MAX_SIZE_M * 1e3:g} mm wide and high",
+                                  field="object", path=name)
         mass = (mass_g if mass_g is not None else DEFAULTS["polygon"][1] * 1e3) * 1e-3
         return ObjectSpec("polygon", w, h, mass, 0.0, tuple(map(tuple, v.tolist())), str(name))
     if name not in BUILTIN or name == "polygon":
         close = difflib.get_close_matches(str(name).lower(), [b for b in BUILTIN if b != "polygon"], n=1, cutoff=0.6)
         hint = f" (did you mean {close[0]}?)" if close else ""
-        raise ObjectError(
-            "object", f"unknown object {name!r}{hint}: choose circle, ellipse, rounded-rectangle or a JSON file of points"
-        )
+        raise ObjectError(f"unknown object {name!r}{hint}: choose circle, ellipse, rounded-rectangle or a JSON file "
+                          "of points", field="object")
     if corner_radius_mm is not None and name != "rounded-rectangle":
-        raise ObjectError("corner_radius_mm", f"{corner_radius_mm!r} does not apply to a {name} (rounded "
-                                              "rectangles only)")
+        raise ObjectError(f"{corner_radius_mm!r} does not apply to a {name} (rounded "
+                                              "rectangles only)", field="corner_radius_mm")
     (w, h), mass = DEFAULTS[name]
     parsed = parse_size(size)
     if parsed is not None:
         w, h = parsed
     if name == "circle":
         if parsed is not None and abs(w - h) > 1e-12 and size is not None and "x" in str(size).lower():
-            raise ObjectError("size", f"{size!r}: a circle has one diameter")
+            raise ObjectError(f"{size!r}: a circle has one diameter", field="size")
         h = w
     r = 0.0
     if name == "rounded-rectangle":
         r = (corner_radius_mm * 1e-3) if corner_radius_mm is not None else min(DEFAULT_CORNER_RADIUS_M, 0.4 * min(w, h))
         if not 0 < r < 0.5 * min(w, h):
-            raise ObjectError("corner_radius_mm", "corner radius must be > 0 and below half the smaller side")
+            raise ObjectError("corner radius must be > 0 and below half the smaller side", field="corner_radius_mm")
     if mass_g is not None:
         mass = mass_g * 1e-3
     return ObjectSpec(name, w, h, mass, r)

@@ -38,9 +38,9 @@ def check_whole_steps(key: str, time_s: float, dt_s: float, at_least_one: bool =
     """ParameterError (field ``plant.KEY``) unless ``time_s`` is a whole number of physics
     steps ``dt_s`` (and, with ``at_least_one``, at least one)."""
     if at_least_one and not time_s >= dt_s:
-        raise ParameterError(f"plant.{key}", f"{key} must be at least one physics step ({dt_s / _MS:g} ms), "
-                                             f"got {time_s / _MS:.12g} ms")
+        raise ParameterError(f"{key} must be at least one physics step ({dt_s / _MS:g} ms), "
+                                             f"got {time_s / _MS:.12g} ms", field=f"plant.{key}")
     steps = time_s / dt_s
     if not (math.isfinite(steps) and abs(steps - round(steps)) < 1e-9):
-        raise ParameterError(f"plant.{key}", f"{key} must be a whole multiple of the physics step "
-                                             f"({dt_s / _MS:g} ms), got {time_s / _MS:.12g} ms")
+        raise ParameterError(f"{key} must be a whole multiple of the physics step "
+                                             f"({dt_s / _MS:g} ms), got {time_s / _MS:.12g} ms", field=f"plant.{key}")

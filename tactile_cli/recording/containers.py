@@ -111,7 +111,7 @@ class Source:
 
 
 def _error(p: pathlib.Path, text: str) -> RecordingError:
-    return RecordingError(f"{p}: {text}", str(p))
+    return RecordingError(f"{p}: {text}", path=str(p))
 
 
 #: a zero run this long at the end of a record's body says the record was cut by the zeros

@@ -184,7 +184,7 @@ _UNSET_KINDS = {"float": 0.0, "int": 0, "str": "", "tuple": (0.0, 0.0)}
 
 def _bad(record: str, key: str, text: Any, why: str, path) -> RecordingError:
     where = f"{path}: " if path else ""
-    return RecordingError(f"{where}{record}: {key} = {text!r}: {why}", path)
+    return RecordingError(f"{where}{record}: {key} = {text!r}: {why}", path=path)
 
 
 def _decode_fields(cls, base, record: str, prefix: str, values: dict[str, str], path, missing: list[str]):
@@ -221,7 +221,7 @@ def _decode_fields(cls, base, record: str, prefix: str, values: dict[str, str], 
     try:
         return replace(base, **changes)
     except (ValueError, TypeError) as exc:
-        raise RecordingError(f"{f'{path}: ' if path else ''}{record}: {exc}", path) from None
+        raise RecordingError(f"{f'{path}: ' if path else ''}{record}: {exc}", path=path) from None
 
 
 def _decode_layout(sensor: dict[str, str], path, assumptions: list[str], given: Calibration) -> PadLayout:

@@ -156,7 +156,7 @@ def timeline_of(path: str | os.PathLike, spec: PhaseRanges | PhaseTopic) -> Time
     with open_source(path) as src:
         start = src.start_ns()
         if start is None:
-            raise RecordingError(f"{src.path}: no messages, so no phases", str(src.path))
+            raise RecordingError(f"{src.path}: no messages, so no phases", path=str(src.path))
         if isinstance(spec, PhaseRanges):
             phases = tuple(Phase(start + round(s.start_s * NS), _END if s.end_s is None else start + round(s.end_s * NS),
                                  s.use_curvatures) for s in spec.spans)
@@ -183,7 +183,7 @@ def _marker_phases(src, topic: str) -> tuple[Phase, ...]:
             value = decode(data).data
         except Exception as exc:
             raise RecordingError(f"{src.path}: cannot decode a {topic} message: {' '.join(str(exc).split())[:120]}",
-                                 str(src.path)) from None
+                                 path=str(src.path)) from None
         mode = bool(value) if kind == "Bool" else (
             True if str(value).strip().lower() in _TRUE else False if str(value).strip().lower() in _FALSE else None)
         if mode == current and phases:
@@ -195,7 +195,7 @@ def _marker_phases(src, topic: str) -> tuple[Phase, ...]:
         current = mode
     if not phases:
         raise RecordingError(f"{src.path}: {topic} holds no marker of a mode (with or without local curvatures)",
-                             str(src.path))
+                             path=str(src.path))
     return tuple(Phase(a, b, m) for a, b, m in phases if b > a)
 
 

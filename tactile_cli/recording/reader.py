@@ -241,10 +241,11 @@ class RecordingStream:
                             for t in topics.values()) or "no topics"
         if given is not None:
             if given not in topics:
-                raise SelectionError(f"{self.path}: no topic {given}; found: {listing}", str(self.path), field)
+                raise SelectionError(f"{self.path}: no topic {given}; found: {listing}",
+                                     path=str(self.path), field=field)
             if topics[given].msgtype != msgtype and not self._same_fields(given, msgtype):
                 raise SelectionError(f"{self.path}: {given} has type {topics[given].msgtype}, expected {msgtype}",
-                                     str(self.path), field)
+                                     path=str(self.path), field=field)
             return given
         if not found:
             alike = [t for t in topics.values() if self._has_shape(t.name, msgtype)]
@@ -259,11 +260,11 @@ class RecordingStream:
             why = f" (its {META_STATUS}: {status.reason})" if status is not None and status.ending is not Ending.COMPLETE \
                 else ""
             raise MissingTopicError(f"{self.path}: no {msgtype} topic{self._hint()}; found: {listing}{why}",
-                                    str(self.path),
-                                    msgtype)
+                                    path=str(self.path), msgtype=msgtype)
         if len(found) > 1:
             names = ", ".join(f"{t.name} ({t.count if t.count is not None else '?'} messages)" for t in found)
-            raise SelectionError(f"{self.path}: several {msgtype} topics: {names}; choose one", str(self.path), field)
+            raise SelectionError(f"{self.path}: several {msgtype} topics: {names}; choose one",
+                                 path=str(self.path), field=field)
         return found[0].name
 
     def _has_shape(self, topic: str, msgtype: str) -> bool:
@@ -335,9 +336,9 @@ class RecordingStream:
     def _measurement_warnings(self, merger: JointMerger, pads: PadReader, counter: Counter, stats: Pairing,
                               frame_lag: Lag, frame_zero: ZeroStamps) -> None:
         if not merger.messages:
-            raise RecordingError(f"{self.path}: no {self.joint_topic} messages{self._hint()}", str(self.path))
+            raise RecordingError(f"{self.path}: no {self.joint_topic} messages{self._hint()}", path=str(self.path))
         if not counter["frames"]:
-            raise RecordingError(f"{self.path}: no {self.tactile_topic} messages{self._hint()}", str(self.path))
+            raise RecordingError(f"{self.path}: no {self.tactile_topic} messages{self._hint()}", path=str(self.path))
         hand = merger.messages - merger.foreign
         stamps = [n for n in (merger.zero.note(f"{self.joint_topic} messages of the hand", hand),
                               frame_zero.note("tactile frames", counter["frames"])) if n]
@@ -354,8 +355,9 @@ class RecordingStream:
                     f"{counter['frames']} frames)" + "".join(f"; {w}" for w in [*stamps, self._format_note] if w))
             advice = next((w for w in stamps if isinstance(w, Advice)), None)
             if advice is not None:  # the stamps of two clocks: the log times would pair them
-                raise SelectionError(text + ": pair them so", str(self.path), advice.setting, advice.value)
-            raise RecordingError(text, str(self.path))
+                raise SelectionError(text + ": pair them so",
+                                     path=str(self.path), field=advice.setting, value=advice.value)
+            raise RecordingError(text, path=str(self.path))
         out = self.warnings
         out += stamps
         if merger.knuckle_off_rad > math.radians(2.0):
@@ -378,7 +380,7 @@ class RecordingStream:
                        "the first was used")
         if pads.out_of_range == pads.frames:
             raise RecordingError(f"{self.path}: every tactile frame holds counts outside 0 ... {pads.max_count}"
-                                 f"{' or not finite' if pads.not_finite else ''}", str(self.path))
+                                 f"{' or not finite' if pads.not_finite else ''}", path=str(self.path))
         out += pads.problems()
         dropped = pads.dropped_counts()
         if dropped:
@@ -415,7 +417,7 @@ class RecordingStream:
             expected = TOPIC_TYPES[topic]
             if self.source.topics[topic].msgtype != expected:
                 raise RecordingError(f"{self.path}: {topic} has type {self.source.topics[topic].msgtype}, "
-                                     f"expected {expected}", str(self.path))
+                                     f"expected {expected}", path=str(self.path))
         return record_streams(self.path, present, self.warnings)
 
     def close(self) -> None:

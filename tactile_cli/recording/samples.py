@@ -215,7 +215,7 @@ class JointMerger:
         return JointSample(stamp, np.array([latest[n] for n in JOINT_NAMES], dtype=np.float64))
 
     def _error(self, text: str) -> RecordingError:
-        return RecordingError(f"{self.path}: {self.topic} {text}", str(self.path))
+        return RecordingError(f"{self.path}: {self.topic} {text}", path=str(self.path))
 
 
 class ZeroStamps:
@@ -471,7 +471,7 @@ class PadReader:
             matrices = self.raw_matrices(data)
         except Exception as exc:
             raise RecordingError(f"{self.path}: cannot decode a {self.topic} message: "
-                                 f"{' '.join(str(exc).split())[:120]}", str(self.path)) from None
+                                 f"{' '.join(str(exc).split())[:120]}", path=str(self.path)) from None
         return [(int(mid), cx, cy, *checked_counts(array, self.max_count)) for mid, cx, cy, array in matrices]
 
     def pads_of(self, frame: Frame) -> tuple[np.ndarray, np.ndarray] | None:
@@ -501,7 +501,8 @@ class PadReader:
                 continue
             if (m[0], m[1]) != (cx, cy) or len(m[2]) != cx * cy:
                 raise RecordingError(f"{self.path}: {self.topic} matrix {mid} is {m[0]} x {m[1]} with {len(m[2])} "
-                                     f"values, expected {cx} x {cy} with {cx * cy} (a distal pad)", str(self.path))
+                                     f"values, expected {cx} x {cy} with {cx * cy} (a distal pad)",
+                                     path=str(self.path))
             rounded |= m[4]
             out.append(m[2])
         if refused is not None:
@@ -525,14 +526,14 @@ class PadReader:
         a, b = self.pads
         if self.frames and self.missing == self.frames:
             raise RecordingError(f"{self.path}: no {self.topic} frame has both matrices {a} and {b} (the last "
-                                 f"has {', '.join(map(str, self.last_ids)) or 'none'})", str(self.path))
+                                 f"has {', '.join(map(str, self.last_ids)) or 'none'})", path=str(self.path))
         if self.frames and self.doubled == self.frames:
             raise RecordingError(f"{self.path}: every {self.topic} frame holds matrix {a} or {b} twice",
-                                 str(self.path))
+                                 path=str(self.path))
         if self.frames and self.missing + self.doubled + self.out_of_range == self.frames:
             raise RecordingError(f"{self.path}: every {self.topic} frame was dropped ({self.missing} lack matrix {a} "
                                  f"or {b}, {self.doubled} hold one twice, {self.out_of_range} hold counts outside "
-                                 f"0 ... {self.max_count} or not finite)", str(self.path))
+                                 f"0 ... {self.max_count} or not finite)", path=str(self.path))
         out = []
         if self.missing:
             out.append(f"{self.missing} of {self.frames} tactile frames lack matrix {a} or {b} and were dropped")

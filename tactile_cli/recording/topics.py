@@ -106,9 +106,10 @@ def _converted(path, topic: str, raw, decode: Callable, fn: Callable, stamp: Cal
             value = fn(log_time, msg)
             key = stamp(log_time, msg)
         except (AttributeError, IndexError, TypeError, ValueError, KeyError) as exc:
-            raise RecordingError(f"{path}: bad {topic} message at {log_time} ns: {one_line(exc)}", str(path)) from None
+            raise RecordingError(f"{path}: bad {topic} message at {log_time} ns: {one_line(exc)}",
+                                 path=str(path)) from None
         except Exception as exc:  # the generic deserialiser on damaged bytes
-            raise RecordingError(f"{path}: cannot decode a {topic} message: {one_line(exc)}", str(path)) from None
+            raise RecordingError(f"{path}: cannot decode a {topic} message: {one_line(exc)}", path=str(path)) from None
         if last is not None and key <= last:
             if key == last:
                 counts.repeated += 1
@@ -135,7 +136,7 @@ def _truth(path, poses, contacts, warnings: list[str]) -> Iterator[TruthRecord]:
                               contact_radius_m=_arr(m.contact_radius_m, (2,)),
                               contact_force_n=_arr(m.contact_force_n, (2,)))
         except ValueError as exc:
-            raise RecordingError(f"{path}: bad {TOPIC_CONTACTS} message at {stamp} ns: {exc}", str(path)) from None
+            raise RecordingError(f"{path}: bad {TOPIC_CONTACTS} message at {stamp} ns: {exc}", path=str(path)) from None
         pose = next(poses, None)
     unpaired += (pose is not None) + sum(1 for _ in poses)
     if unpaired:

@@ -47,23 +47,23 @@ def parse_protocol(text: str) -> tuple[Segment, ...]:
     that is not an angle, or an angle beyond :data:`MAX_PROTOCOL_DEG`.
     """
     if not isinstance(text, str):
-        raise ParameterError("protocol", f"protocol must be a text such as \"+5c,-5c,+5,0\", got {text!r}")
+        raise ParameterError(f"protocol must be a text such as \"+5c,-5c,+5,0\", got {text!r}", field="protocol")
     if not text.strip():
-        raise ParameterError("protocol", "protocol is empty: give segments such as \"+5c,-5c,+5,0\"")
+        raise ParameterError("protocol is empty: give segments such as \"+5c,-5c,+5,0\"", field="protocol")
     segments = []
     for n, item in enumerate(text.replace(" ", "").split(",")):
         if not item:
-            raise ParameterError("protocol", f"protocol item {n + 1} of {text!r} is empty")
+            raise ParameterError(f"protocol item {n + 1} of {text!r} is empty", field="protocol")
         use = item.lower().endswith("c")
         number = item[:-1] if use else item
         try:
             angle = float(number)
         except ValueError:
-            raise ParameterError("protocol", f"protocol item {item!r}: expected an angle in degrees, "
-                                             "optionally with suffix c") from None
+            raise ParameterError(f"protocol item {item!r}: expected an angle in degrees, "
+                                             "optionally with suffix c", field="protocol") from None
         if not (math.isfinite(angle) and abs(angle) <= MAX_PROTOCOL_DEG):
-            raise ParameterError("protocol", f"protocol angle {angle:g} deg is beyond what the fingers can turn "
-                                             f"(abs(angle) <= {MAX_PROTOCOL_DEG:g} deg)")
+            raise ParameterError(f"protocol angle {angle:g} deg is beyond what the fingers can turn "
+                                             f"(abs(angle) <= {MAX_PROTOCOL_DEG:g} deg)", field="protocol")
         segments.append(Segment(math.radians(angle), use))
     return tuple(segments)
 
@@ -128,33 +128,34 @@ class RunConfig:
     def __post_init__(self) -> None:
         self._resolve_profile()
         if isinstance(self.seed, bool) or not isinstance(self.seed, int) or not 0 <= self.seed < 2 ** 63:
-            raise ParameterError("seed", f"seed must be an integer 0 ... 2**63 - 1, got {self.seed!r}")
+            raise ParameterError(f"seed must be an integer 0 ... 2**63 - 1, got {self.seed!r}", field="seed")
         limit = self.max_iterations_per_segment
         if isinstance(limit, bool) or not isinstance(limit, int) or limit < 1:
-            raise ParameterError("max_iterations", f"max_iterations must be an integer >= 1, got {limit!r}")
+            raise ParameterError(f"max_iterations must be an integer >= 1, got {limit!r}", field="max_iterations")
         if not self.protocol:
-            raise ParameterError("protocol", "protocol is empty")
+            raise ParameterError("protocol is empty", field="protocol")
 
     def _resolve_profile(self) -> None:
         """Fill ``profile``, ``plant``, ``sensor`` and ``grasp`` (frozen: through object.__setattr__)."""
         if self.profile is not None:
             profile = PROFILES.get(self.profile)
             if profile is None:
-                raise ParameterError("plant", f"plant profile must be one of {', '.join(PROFILES)}, "
-                                              f"got {self.profile!r}")
+                raise ParameterError(f"plant profile must be one of {', '.join(PROFILES)}, "
+                                              f"got {self.profile!r}", field="plant")
         elif self.plant is None and self.sensor is None:
             profile = PROFILES[DEFAULT_PROFILE]
         else:
             profile = profile_for(self.plant, self.sensor)
             if profile is None:
-                raise ParameterError("plant", f"plant {type(self.plant).__name__} and sensor "
-                                              f"{type(self.sensor).__name__} belong to different plant profiles")
+                raise ParameterError(f"plant {type(self.plant).__name__} and sensor "
+                                              f"{type(self.sensor).__name__} belong to different plant profiles",
+                                     field="plant")
         default_plant, default_sensor = profile.defaults()
         plant = default_plant if self.plant is None else self.plant
         sensor = default_sensor if self.sensor is None else self.sensor
         if not profile.owns(plant, sensor):
-            raise ParameterError("plant", f"the {profile.name} plant profile needs {profile.plant_class.__name__} "
-                                          f"and {profile.sensor_class.__name__} parameters")
+            raise ParameterError(f"the {profile.name} plant profile needs {profile.plant_class.__name__} "
+                                          f"and {profile.sensor_class.__name__} parameters", field="plant")
         profile.check(plant, sensor)
         from ..estimation.calibration import nominal
 

@@ -34,8 +34,8 @@ def grasp_pose(config: RunConfig, rng: np.random.Generator):
         p, _ = pad_point_w(hand, 0, [b, a0 - b], g.contact_s_m)
         res = finger_ik(hand, 0, [centre_x - half, p[1]], g.contact_s_m, q_near=[b, a0 - b])
         if not res.reachable:
-            raise ObjectError("size", f"object {config.spec.name} ({config.spec.width_m * 1e3:.0f} mm wide) "
-                                      "cannot be grasped")
+            raise ObjectError(f"object {config.spec.name} ({config.spec.width_m * 1e3:.0f} mm wide) "
+                                      "cannot be grasped", field="size")
         b = float(res.q_rad[0])
     p, _ = pad_point_w(hand, 0, [b, a0 - b], g.contact_s_m)
     jx, jy = g.jitter_xy_m

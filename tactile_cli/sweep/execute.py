@@ -105,7 +105,7 @@ def is_done(run: Run, out_dir) -> bool:
     for key, value in _expected_metadata(run).items():
         if recorded.get(key) != value:
             raise GridError(f"{path} was made with {key} = {recorded.get(key)!r}, this grid has {value!r}: "
-                            "use another output folder (or delete the file)", key)
+                            "use another output folder (or delete the file)", key=key)
     try:
         rec = read_recording(path, topics="measurements")
     except (RecordingError, OSError):

@@ -42,7 +42,7 @@ def format_info(data: dict, style: str = "text") -> str:
     run = d["run"]
     if run:
         shown = ", ".join(f"{k.removeprefix('paper.')} = {run[k]}" for k in RUN_KEYS if k in run)
-        lines.append(f"run          {shown} ({len(run)} parameters; all with --format json)")
+        lines.append(f"run          {shown} ({len(run)} parameters; all in the JSON format)")
     else:
         lines.append("run          none recorded")
     return "\n".join(lines)

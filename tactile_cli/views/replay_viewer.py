@@ -218,34 +218,28 @@ def launch_viewer(port: int = VIEWER_PORT) -> None:
                          extra_args=["--bind", VIEWER_BIND], extra_env=[("RERUN_APP_ONLY", "true")])
 
 
-#: what to do where no viewer can be shown
-NO_VIEWER_HINT = "use --save OUT.rrd and open it where there is a display (rerun OUT.rrd)"
-
-
 def _viewer() -> rr.RecordingStream:
     """A stream connected to a freshly started viewer (see :func:`spawn`)."""
-    hint = NO_VIEWER_HINT
     problem = display_problem()
     if problem is not None:
-        raise ReplayError(f"{problem}: {hint}")
+        raise ReplayError(problem, field="save_path")
     rec = _stream()
     try:
         launch_viewer(VIEWER_PORT)
         rec.connect_grpc(f"rerun+http://{VIEWER_BIND}:{VIEWER_PORT}/proxy")
     except Exception as exc:  # the viewer binary is missing or cannot start
         why = " ".join(str(exc).split()).split(". ")[0][:120] or type(exc).__name__
-        raise ReplayError(f"no display or viewer: the rerun viewer did not start ({why}): {hint}") from None
+        raise ReplayError(f"no display or viewer: the rerun viewer did not start ({why})", field="save_path") from None
     return rec
 
 
 def _hand_over(rec: rr.RecordingStream, log) -> None:
-    hint = NO_VIEWER_HINT
     rec.send_blueprint(blueprint(log), make_active=True)
     try:
         rec.flush(timeout_sec=FLUSH_TIMEOUT_S)
     except Exception as exc:
         why = " ".join(str(exc).split())[:120] or type(exc).__name__
-        raise ReplayError(f"the rerun viewer stopped taking data ({why}): {hint}") from None
+        raise ReplayError(f"the rerun viewer stopped taking data ({why})", field="save_path") from None
 
 
 def spawn(recording, fit_result=None, calibration=None) -> None:

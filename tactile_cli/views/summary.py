@@ -100,5 +100,5 @@ def slip_warnings(summary, plant_friction: float, assumed_mu: float) -> list[str
         names = ", ".join(str(s.segment + 1) for s in beyond)
         most = max(s.friction_needed for s in beyond)
         out.append(f"segment{'s' if len(beyond) > 1 else ''} {names}: the contacts needed mu up to {most:.2f}, more "
-                   f"than the {assumed_mu:.2f} the controller assumes (--mu): on a real object they may slip")
+                   f"than the {assumed_mu:.2f} the controller assumes (mu): on a real object they may slip")
     return out

@@ -205,8 +205,8 @@ def test_errors_take_one_constructor_order_and_pickle_with_their_fields():
         OutputError("m", nonsense=1)
 
 
-#: library modules whose messages still name a flag (their owners' follow-up), and how many
-FLAGS_NOT_YET_OUT = {"views/info.py": 1, "views/replay_viewer.py": 1, "views/summary.py": 1}
+#: scripts (``python -m ...``) whose texts name their own arguments
+SCRIPTS = ("experiment/calibrate.py",)
 _FLAG = re.compile(r"(?<![\w-])--[a-z][a-z-]+")
 
 
@@ -222,7 +222,7 @@ def test_library_messages_never_name_a_flag():
     found = {}
     for path in sorted(PACKAGE.rglob("*.py")):
         where = path.relative_to(PACKAGE).as_posix()
-        if where.startswith("cli/"):
+        if where.startswith("cli/") or where in SCRIPTS:
             continue
         tree = ast.parse(path.read_text(encoding="utf-8"))
         docs = _docstrings(tree)
@@ -234,9 +234,11 @@ def test_library_messages_never_name_a_flag():
                 text = node.value
             else:
                 continue
+            if "python -m " in text:  # a script's command line, named as the source of a figure
+                continue
             if _FLAG.search(text) and not _FLAG.fullmatch(text.strip()):
                 found[where] = found.get(where, 0) + 1
-    assert found == FLAGS_NOT_YET_OUT, found
+    assert found == {}, found
 
 
 # ------------------------------------------------------------------------ imports

@@ -74,13 +74,14 @@ class SDH2Params:
         check_whole_steps("period_ms", self.period_s, self.dt_s)
         check_whole_steps("restart_delay_ms", self.restart_delay_s, self.dt_s, at_least_one=False)
         if not self.restart_delay_s < self.period_s:
-            raise ParameterError("plant.restart_delay_ms", "the restart delay must be shorter than the period "
+            raise ParameterError("the restart delay must be shorter than the period "
                                                            f"({self.period_s * 1e3:g} ms), got "
-                                                           f"{self.restart_delay_s * 1e3:.12g} ms")
+                                                           f"{self.restart_delay_s * 1e3:.12g} ms",
+                                 field="plant.restart_delay_ms")
         if not self.pad_mass_kg < self.link_mass_kg[1]:
-            raise ParameterError("plant.pad_mass_g", "the pad is part of the distal link: its mass must be below "
+            raise ParameterError("the pad is part of the distal link: its mass must be below "
                                                      f"the link's ({self.link_mass_kg[1] * 1e3:g} g), got "
-                                                     f"{self.pad_mass_kg * 1e3:.12g} g")
+                                                     f"{self.pad_mass_kg * 1e3:.12g} g", field="plant.pad_mass_g")
 
     @property
     def motion_time_s(self) -> float:

@@ -32,8 +32,9 @@ class SDH2Profile(Profile):
         """The tactile frame period must be at least one physics step (else endless frames a step)."""
         period, dt = sensor.frame_period_s, plant.dt_s
         if period < dt:
-            raise ParameterError("sensor.frame_period_ms", f"the tactile frame period must be at least one physics "
-                                                           f"step ({dt * 1e3:g} ms), got {period * 1e3!r} ms")
+            raise ParameterError(f"the tactile frame period must be at least one physics "
+                                                           f"step ({dt * 1e3:g} ms), got {period * 1e3!r} ms",
+                                 field="sensor.frame_period_ms")
 
     def loop(self, plant, q_open) -> SDH2Loop:
         return SDH2Loop(plant, q_open)
