@@ -2,9 +2,10 @@
 
 A user measures these for their hand and sets them (TOML, command line: the keys of
 :data:`CALIBRATION_SPECS`, in the units written there); a simulated run takes its plant's
-nominal figures (:func:`nominal`), which is what a user who calibrated the simulated hand
+nominal figures , which is what a user who calibrated the simulated hand
 well would have: the pads' response and static map and the joints' stiffness, but not the
-per-texel gain spread, offsets and noise the simulated pads draw.
+per-texel gain spread, offsets and noise the simulated pads draw. Each plant profile says
+what that is for its hand (:meth:`tactile_cli.plant.profile.Profile.hand_calibration`).
 
 * :class:`PadResponse`: how a pad's reading follows a held load: two first-order lags in
   series (``t1_s``, ``t2_s``) and creep (a share of the held load that grows by
@@ -84,7 +85,7 @@ UNCALIBRATED = HandCalibration()
 
 _K = 1e3
 #: the hand calibration as users set it: key, SI field of :class:`~tactile_cli.controller.params.ControllerParams`,
-#: unit. Every value may be left unset (None): the hand's nominal figure then (:func:`nominal`)
+#: unit. Every value may be left unset (None): the hand's nominal figure then 
 CALIBRATION_SPECS = (
     ParamSpec("joint_stiffness", "joint_stiffness_nm_per_rad", "pair", 1.0, "N m/rad",
               "hand calibration: joint stiffness (proximal, distal) for the compliance compensation",
@@ -146,35 +147,8 @@ def calibration_values(cal: HandCalibration) -> dict:
             "pad_threshold_counts": s.threshold_counts}
 
 
-def nominal(profile: str, plant, sensor, layout) -> tuple[HandCalibration, str]:
-    """The nominal hand calibration of a simulated hand, and the curvature estimate that
-    measures best on it.
-
-    ``profile`` names the plant profile; ``plant`` and ``sensor`` are the run's parameter
-    objects (their nominal figures, not the pads' per-texel draws), ``layout`` the pad
-    layout. ``sdh2``: the DSA response (the fitted step response scaled by the response
-    scale, the creep), its static map (spread, dead zone, gain, the mean of the uniform
-    no-load offsets at the start of a run, threshold) and the joints; the ``pad`` estimate.
-    ``ideal``: pads without lag or creep whose cells read their load per count above the
-    floor, the series-elastic joints; the ``rolling`` estimate (measured within 2 % there).
-    """
-    if profile == "sdh2":
-        scale = sensor.response_scale
-        return HandCalibration(
-            tuple(plant.joint_stiffness_nm_per_rad),
-            PadResponse(sensor.response_slow_s * scale, sensor.response_fast_s * scale, sensor.creep_rate_per_s,
-                        sensor.creep_time_s),
-            PadStatics(sensor.spread_m, sensor.dead_zone_pa, sensor.gain_counts_per_pa,
-                       0.5 * sensor.offset_max(0.0), float(sensor.threshold_counts))), "pad"
-    if profile == "ideal":
-        gain = layout.pitch_m * layout.pitch_m / layout.force_per_count_n  # counts per pascal on a cell
-        return HandCalibration(tuple(plant.joint_stiffness_nm_per_rad), PadResponse(),
-                               PadStatics(sensor.spread_m, 0.0, gain, 0.0, float(sensor.floor_counts))), "rolling"
-    raise ValueError(f"no nominal hand calibration for the {profile!r} plant profile")
-
-
 __all__ = ["CALIBRATION_FIELDS", "CALIBRATION_SPECS", "HandCalibration", "PadResponse", "PadStatics",
-           "UNCALIBRATED", "calibration_of", "calibration_values", "nominal"]
+           "UNCALIBRATED", "calibration_of", "calibration_values"]
 
 
 def _check_fields_match() -> None:  # the specs name every field of the flat form, and only them

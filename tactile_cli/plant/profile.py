@@ -72,6 +72,14 @@ class Profile:
         :class:`~tactile_cli.run.config.GraspParams`): here, ``base`` itself."""
         return base
 
+    def hand_calibration(self, plant, sensor, layout):
+        """The nominal hand calibration of this simulated hand (a
+        :class:`~tactile_cli.estimation.calibration.HandCalibration`: what a user who
+        calibrated it well would measure, from ``plant``'s and ``sensor``'s nominal figures,
+        not from the pads' per-texel draws) and the curvature estimate that measures best on
+        it; ``layout`` is the pad layout."""
+        raise NotImplementedError
+
     def sensor_metadata(self, sensor) -> dict[str, str]:
         """The sensor model's parameters as a recording keeps them: paper units, one key per
         entry of the sensor table, each value its ``repr``."""

@@ -318,7 +318,6 @@ def _nominal_hand(controller: ControllerParams, run: dict[str, str], layout: Pad
     """``controller`` with its unset hand calibration and curvature estimate taken from the
     recorded plant's nominal hand (its ``plant.`` and ``sensor.`` values where recorded), or,
     without ``tactile.run``, from the default (SDH2) twin's: each named in an assumption."""
-    from ..estimation.calibration import nominal
     from ..plant.profiles import DEFAULT_PROFILE, PROFILES
     from ..specs import apply_specs
 
@@ -333,7 +332,7 @@ def _nominal_hand(controller: ControllerParams, run: dict[str, str], layout: Pad
                                                                 if f"sensor.{spec.key}" in run})
         except (RecordingError, ValueError, TypeError):
             plant, sensor = profile.defaults()  # values the run's own checks refused: the profile's
-    cal, method = nominal(profile.name, plant, sensor, layout)
+    cal, method = profile.hand_calibration(plant, sensor, layout)
     unset = controller.unresolved()
     resolved = controller.resolved(cal, method)
     where = f"no {META_RUN}" if not run else f"{META_RUN} has no {', '.join(unset)}"

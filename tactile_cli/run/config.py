@@ -155,11 +155,9 @@ class RunConfig:
         sensor = default_sensor if self.sensor is None else self.sensor
         if not profile.owns(plant, sensor):
             raise ParameterError(f"the {profile.name} plant profile needs {profile.plant_class.__name__} "
-                                          f"and {profile.sensor_class.__name__} parameters", field="plant")
+                                 f"and {profile.sensor_class.__name__} parameters", field="plant")
         profile.check(plant, sensor)
-        from ..estimation.calibration import nominal
-
-        calibration, method = nominal(profile.name, plant, sensor, self.layout)
+        calibration, method = profile.hand_calibration(plant, sensor, self.layout)
         # the controller's hand calibration: what was set, else the simulated hand's nominal figures
         object.__setattr__(self, "controller", self.controller.resolved(calibration, method))
         if self.grasp is None:

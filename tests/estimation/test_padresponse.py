@@ -7,13 +7,13 @@ import numpy as np
 import pytest
 
 from tactile_cli.estimation import padresponse as P
-from tactile_cli.estimation.calibration import PadResponse, PadStatics, nominal
+from tactile_cli.estimation.calibration import PadResponse, PadStatics
 from tactile_cli.model.pad import PadLayout
 from tactile_cli.plant.profiles import PROFILES
 from tactile_cli.plant.sdh2.dsa import DSAModel, DSAPads, PressureModel
 
 LAYOUT = PadLayout()
-CAL, _ = nominal("sdh2", *PROFILES["sdh2"].defaults(), LAYOUT)
+CAL, _ = PROFILES["sdh2"].hand_calibration(*PROFILES["sdh2"].defaults(), LAYOUT)
 
 
 def _forward(statics: PadStatics, force, s0):

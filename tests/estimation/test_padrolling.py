@@ -7,7 +7,7 @@ import numpy as np
 import pytest
 
 from tactile_cli.estimation import padrolling as PR
-from tactile_cli.estimation.calibration import HandCalibration, nominal
+from tactile_cli.estimation.calibration import HandCalibration
 from tactile_cli.plant.profiles import PROFILES
 
 from .synthetic_arc import HAND, LAYOUT, rolling_arc
@@ -18,7 +18,7 @@ RIGID = (math.inf, math.inf)  # the synthetic joints do not deflect
 
 
 def _calibrations():
-    cal, _ = nominal("sdh2", *PROFILES["sdh2"].defaults(), LAYOUT)
+    cal, _ = PROFILES["sdh2"].hand_calibration(*PROFILES["sdh2"].defaults(), LAYOUT)
     return HandCalibration(RIGID, cal.response, cal.statics), HandCalibration(RIGID)
 
 

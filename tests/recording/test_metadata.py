@@ -47,10 +47,9 @@ def test_a_polygon_is_rebuilt_from_its_vertices():
 
 def test_a_recording_without_metadata_is_decoded_with_every_assumption_said():
     info = decode({})
-    from tactile_cli.estimation.calibration import nominal
     from tactile_cli.plant.profiles import PROFILES
 
-    sdh2 = nominal("sdh2", *PROFILES["sdh2"].defaults(), PadLayout())
+    sdh2 = PROFILES["sdh2"].hand_calibration(*PROFILES["sdh2"].defaults(), PadLayout())
     assert info.controller == ControllerParams().resolved(*sdh2)  # the default twin's hand, said out loud:
     assert info.hand == HandGeometry() and info.layout == PadLayout()
     text = " | ".join(info.assumptions)

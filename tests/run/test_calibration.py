@@ -5,7 +5,7 @@ import math
 import pytest
 
 from tactile_cli.controller.params import ControllerParams
-from tactile_cli.estimation.calibration import UNCALIBRATED, nominal
+from tactile_cli.estimation.calibration import UNCALIBRATED
 from tactile_cli.model.objects import make_object
 from tactile_cli.plant.profiles import PROFILES
 from tactile_cli.recording import decode
@@ -35,7 +35,7 @@ def test_a_calibration_given_wins_and_is_recorded():
                          "fit_method": "rolling"})
     c = config.controller
     assert c.joint_stiffness_nm_per_rad == (200.0, 50.0) and c.pad_lag_slow_s == 0.3 and c.fit_method == "rolling"
-    cal, _ = nominal("sdh2", config.plant, config.sensor, config.layout)
+    cal, _ = PROFILES["sdh2"].hand_calibration(config.plant, config.sensor, config.layout)
     assert c.pad_lag_fast_s == cal.response.t2_s  # the one not given: the hand's
     meta = run_metadata(config)
     run = meta["tactile.run"]
@@ -48,7 +48,7 @@ def test_a_recording_without_the_calibration_keys_assumes_its_plants_nominal():
     meta = run_metadata(RunConfig(make_object("circle")))
     run = {k: v for k, v in meta["tactile.run"].items() if not k.startswith(("controller.pad_", "paper.pad_"))}
     info = decode({**meta, "tactile.run": run})
-    sdh2 = nominal("sdh2", *PROFILES["sdh2"].defaults(), info.layout)[0]
+    sdh2 = PROFILES["sdh2"].hand_calibration(*PROFILES["sdh2"].defaults(), info.layout)[0]
     assert info.controller.calibration.response == sdh2.response
     assert any("has no pad_lag_slow_s" in a and "sdh2 twin's nominal pads" in a for a in info.assumptions)
     assert ControllerParams().calibration == UNCALIBRATED and math.isinf(ControllerParams(

@@ -39,6 +39,20 @@ class SDH2Profile(Profile):
     def loop(self, plant, q_open) -> SDH2Loop:
         return SDH2Loop(plant, q_open)
 
+    def hand_calibration(self, plant: SDH2Params, sensor: DSAModel, layout):
+        """The DSA response (the fitted step response scaled by the response scale, the creep),
+        its static map (spread, dead zone, gain, the mean of the uniform no-load offsets at the
+        start of a run, threshold) and the joints; the ``pad`` estimate."""
+        from ...estimation.calibration import HandCalibration, PadResponse, PadStatics
+
+        scale = sensor.response_scale
+        return HandCalibration(
+            tuple(plant.joint_stiffness_nm_per_rad),
+            PadResponse(sensor.response_slow_s * scale, sensor.response_fast_s * scale, sensor.creep_rate_per_s,
+                        sensor.creep_time_s),
+            PadStatics(sensor.spread_m, sensor.dead_zone_pa, sensor.gain_counts_per_pa,
+                       0.5 * sensor.offset_max(0.0), float(sensor.threshold_counts))), "pad"
+
     def grasp(self, base):
         """The sdh2's pads answer slowly (a step takes about half a second to half its value) and
         its grasp is stiff, so its fingers close slower, on the hold current (0.2 of the 1 A
