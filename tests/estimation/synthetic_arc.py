@@ -25,6 +25,10 @@ from tactile_cli.plant.sdh2.dsa import DSAModel, DSAPads, PressureModel
 HAND = HandGeometry()
 LAYOUT = PadLayout()
 PERIOD_S = 0.072
+#: the DSA pad these tests simulate: fixed figures (a lower gain than the twin's, so that the
+#: dead zone takes a larger share; more creep), not the profile's defaults, which its
+#: calibration moves
+PAD = DSAModel(gain_counts_per_pa=10.90e-3, spread_m=0.002, creep_rate_per_s=0.025)
 
 
 def _finger(finger: int, centre, rolling_radius: float, gamma: float, guess, s_prev=None, phi_prev=None):
@@ -53,7 +57,7 @@ def rolling_arc(radius_m=0.015, compression_m=0.0, amplitude_rad=math.radians(5.
     """Measurements of the arc (see the module docstring) and, per iteration, the true pad
     coordinates (n, 2). The object turns +amplitude, -amplitude, +amplitude, ... (``passes``
     sweeps), at one step per iteration."""
-    sensor = sensor or DSAModel()
+    sensor = sensor or PAD
     r_roll = radius_m - compression_m
     # the twin's grasp: nearly straight fingers, the contacts at s = 19 mm; the circle's centre
     # from f1's pad there, f2 placed to touch it at the same s
@@ -109,4 +113,4 @@ def rolling_arc(radius_m=0.015, compression_m=0.0, amplitude_rad=math.radians(5.
 
 
 def sensor_without(sensor: DSAModel | None = None, **changes) -> DSAModel:
-    return replace(sensor or DSAModel(), **changes)
+    return replace(sensor or PAD, **changes)

@@ -2,6 +2,7 @@
 row loads, against the simulated DSA pads fed a known contact."""
 
 import math
+from dataclasses import replace
 
 import numpy as np
 import pytest
@@ -12,8 +13,10 @@ from tactile_cli.model.pad import PadLayout
 from tactile_cli.plant.profiles import PROFILES
 from tactile_cli.plant.sdh2.dsa import DSAModel, DSAPads, PressureModel
 
+from .synthetic_arc import PAD
+
 LAYOUT = PadLayout()
-CAL, _ = PROFILES["sdh2"].hand_calibration(*PROFILES["sdh2"].defaults(), LAYOUT)
+CAL, _ = PROFILES["sdh2"].hand_calibration(PROFILES["sdh2"].defaults()[0], PAD, LAYOUT)
 
 
 def _forward(statics: PadStatics, force, s0):
@@ -68,7 +71,7 @@ def test_filter_and_smoother_return_a_load_step_the_pads_smear():
     raw reading has risen by two thirds of the step 0.2 s later, where the smoother is at the
     load; the filter (every second frame, as a controller reads them; a smooth load its model,
     so it overshoots a step) settles on it within half a second."""
-    sensor = DSAModel(hysteresis=0.0, gain_mismatch=0.0, offset_max_counts=0.0, offset_drift_counts_per_c=0.0,
+    sensor = replace(PAD, hysteresis=0.0, gain_mismatch=0.0, offset_max_counts=0.0, offset_drift_counts_per_c=0.0,
                       dead_zone_pa=0.0, threshold_counts=0, noise_counts=0.0)
     pads, pressure = DSAPads(sensor, LAYOUT), PressureModel(sensor, LAYOUT)
     model = P.RowModel(CAL.response)
@@ -117,7 +120,7 @@ def _moving_contact(model: DSAModel, seconds=30.0, period=0.072, seed=0):
 def test_the_response_undone_recovers_a_moving_contact():
     """The raw barycenter of a rolling contact trails it (about 0.7 of the motion); the
     filter (online, the frames a controller sees) and the smoother (offline) recover it."""
-    frame_t, rows, joints_t, seen, s_true = _moving_contact(DSAModel())
+    frame_t, rows, joints_t, seen, s_true = _moving_contact(PAD)
     model, smap = P.RowModel(CAL.response), P.StaticMap(CAL.statics, LAYOUT)
 
     def contact(loads):

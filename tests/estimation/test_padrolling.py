@@ -10,7 +10,7 @@ from tactile_cli.estimation import padrolling as PR
 from tactile_cli.estimation.calibration import HandCalibration
 from tactile_cli.plant.profiles import PROFILES
 
-from .synthetic_arc import HAND, LAYOUT, rolling_arc
+from .synthetic_arc import HAND, LAYOUT, PAD, rolling_arc
 
 RADIUS = 0.015
 KAPPA = 1.0 / RADIUS
@@ -18,7 +18,7 @@ RIGID = (math.inf, math.inf)  # the synthetic joints do not deflect
 
 
 def _calibrations():
-    cal, _ = PROFILES["sdh2"].hand_calibration(*PROFILES["sdh2"].defaults(), LAYOUT)
+    cal, _ = PROFILES["sdh2"].hand_calibration(PROFILES["sdh2"].defaults()[0], PAD, LAYOUT)
     return HandCalibration(RIGID, cal.response, cal.statics), HandCalibration(RIGID)
 
 
