@@ -24,6 +24,8 @@ def main(argv=None) -> int:
     ap.add_argument("--plant", default="sdh2")
     ap.add_argument("--workers", type=int, default=os.cpu_count() or 1)
     ap.add_argument("--output", default=None, help="folder to keep (and resume) the recordings in")
+    ap.add_argument("--save", default=None, metavar="FILE.json",
+                    help="also write the rows, the command, the runs and the wall time as JSON (the docs read it)")
     args = ap.parse_args(argv)
     with tempfile.TemporaryDirectory(prefix="tactile-claim-") as tmp:
         out = args.output or tmp
@@ -37,5 +39,16 @@ def main(argv=None) -> int:
 
         rows = run_claim(Design(tuple(args.objects.split(",")), args.seeds, args.plant), out, run)
         print(format_claim(rows))
-        print(f"\n{runs[0]} runs on {args.workers} worker(s): {time.perf_counter() - t0:.0f} s wall")
+        wall = time.perf_counter() - t0
+        print(f"\n{runs[0]} runs on {args.workers} worker(s): {wall:.0f} s wall")
+    if args.save:
+        import json
+        import sys
+
+        from tactile_cli.files import AtomicFile
+
+        data = {"command": "python -m benchmarks claim " + " ".join(sys.argv[1:] if argv is None else argv),
+                "runs": runs[0], "wall_s": wall, "cores": args.workers, "rows": rows}
+        with AtomicFile(args.save, force=True, text=True) as f:
+            f.write(json.dumps(data, indent=1, default=str))
     return 0

@@ -150,3 +150,34 @@ def exit_statuses() -> None:
     for cls, status in errors.EXIT_STATUS.items():
         doc = (cls.__doc__ or "").strip().split("\n")[0].rstrip(".")
         cog.outl(f"| `{cls.__name__}` | {status} | {doc} |")
+
+
+def claim_headline(path: str = "docs/data/claim.json") -> None:
+    """The claim experiment's verdicts, per object and comparison, from its saved JSON
+    (``tactile experiment claim --format json``): the variance ratio with its 95 % interval and
+    the verdict line, then the command and its cost."""
+    import json
+
+    import cog
+
+    data = json.loads((ROOT / path).read_text(encoding="utf-8"))
+    rows = data["rows"]
+    comparisons = [("paired", "estimated curvatures / without")]
+    if any("oracle" in r for r in rows):
+        comparisons.append(("oracle", "true curvatures (oracle) / without"))
+    out = ["| object | comparison | variance with [N²] | without [N²] | ratio (95 % CI) | verdict |",
+           "|---|---|---:|---:|---|---|"]
+    for r in rows:
+        for key, label in comparisons:
+            comp = r.get(key)
+            if not comp:
+                continue
+            ci = comp.get("ratio_ci95") or (float("nan"), float("nan"))
+            verdict = r["verdict"] if key == "paired" else r.get("oracle_verdict", "-")
+            out.append(f"| {r['object']} | {label} | {comp['with']['force_variance_n2']:.4f} | "
+                       f"{comp['without']['force_variance_n2']:.4f} | {comp['ratio']:.2f} "
+                       f"[{ci[0]:.2f}, {ci[1]:.2f}] | {verdict} |")
+    cog.outl("\n".join(out))
+    cog.outl("")
+    cog.outl(f"`{data['command']}`: {data['runs']} runs, {data['wall_s'] / 60:.1f} min on {data['cores']} cores "
+             f"(plant `{rows[0]['plant']}`, {rows[0]['seeds']} seeds).")

@@ -72,7 +72,7 @@ class DSAModel:
     threshold_counts: int = 100
     response_slow_s: float = 0.55
     response_fast_s: float = 0.10
-    response_scale: float = 0.375
+    response_scale: float = 0.5
     creep_rate_per_s: float = 0.017
     creep_time_s: float = 30.0
     hysteresis: float = 0.05

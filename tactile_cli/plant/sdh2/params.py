@@ -43,7 +43,7 @@ class SDH2Params:
 
     dt_s: float = 0.0005
     period_s: float = 0.072
-    restart_delay_s: float = 0.026
+    restart_delay_s: float = 0.022
     velocity_rad_s: float = 40.0 * _DEG
     accel_rad_s2: float = 100.0 * _DEG
     velocity_profile: str = "ramp"
@@ -57,7 +57,7 @@ class SDH2Params:
     link_mass_kg: tuple[float, float] = (0.167, 0.093)
     link_width_m: float = 0.016
     pad_mass_kg: float = 0.008
-    pad_stiffness_n_per_m: float = 8000.0
+    pad_stiffness_n_per_m: float = 11000.0
     pad_exponent: float = 1.5
     pad_max_stiffness_n_per_m: float = math.inf
     pad_hysteresis: float = 0.1
