@@ -191,7 +191,7 @@ _UNSET_KINDS = {"float": 0.0, "int": 0, "str": "", "tuple": (0.0, 0.0)}
 
 def _bad(record: str, key: str, text: Any, why: str, path) -> RecordingError:
     where = f"{path}: " if path else ""
-    return RecordingError(f"{where}{record}: {key} = {text!r}: {why}", path)
+    return RecordingError(f"{where}{record}: {key} = {text!r}: {why}", path=path)
 
 
 def _decode_fields(cls, base, record: str, prefix: str, values: dict[str, str], path, missing: list[str]):
@@ -228,7 +228,7 @@ def _decode_fields(cls, base, record: str, prefix: str, values: dict[str, str], 
     try:
         return replace(base, **changes)
     except (ValueError, TypeError) as exc:
-        raise RecordingError(f"{f'{path}: ' if path else ''}{record}: {exc}", path) from None
+        raise RecordingError(f"{f'{path}: ' if path else ''}{record}: {exc}", path=path) from None
 
 
 def _decode_layout(sensor: dict[str, str], path, assumptions: list[str], given: Calibration) -> PadLayout:
@@ -325,7 +325,6 @@ def _nominal_hand(controller: ControllerParams, run: dict[str, str], layout: Pad
     """``controller`` with its unset hand calibration and curvature estimate taken from the
     recorded plant's nominal hand (its ``plant.`` and ``sensor.`` values where recorded), or,
     without ``tactile.run``, from the default (SDH2) twin's: each named in an assumption."""
-    from ..estimation.calibration import nominal
     from ..plant.profiles import DEFAULT_PROFILE, PROFILES
     from ..specs import apply_specs
 
@@ -340,7 +339,7 @@ def _nominal_hand(controller: ControllerParams, run: dict[str, str], layout: Pad
                                                                 if f"sensor.{spec.key}" in run})
         except (RecordingError, ValueError, TypeError):
             plant, sensor = profile.defaults()  # values the run's own checks refused: the profile's
-    cal, method = nominal(profile.name, plant, sensor, layout)
+    cal, method = profile.hand_calibration(plant, sensor, layout)
     unset = controller.unresolved()
     resolved = controller.resolved(cal, method)
     where = f"no {META_RUN}" if not run else f"{META_RUN} has no {', '.join(unset)}"
