@@ -338,6 +338,35 @@ def decomposition_table(doc: dict, axis: str = "default") -> str:
     return "\n".join(lines)
 
 
+def findings(doc: dict) -> list[str]:
+    """What the document says, in sentences (for the documentation page)."""
+    cells = doc["cells"]
+    default = next(c for c in cells if c["axis"] == "default")
+    lo, hi = doc["paper_band"]
+    out = [f"At the default twin the oracle's ratio (oracle / without) is {_f(default['oracle_ratio'], '.2f')}"
+           f"{_ci(default['oracle_ratio_ci95'])} and the estimate's {_f(default['estimated_ratio'], '.2f')}"
+           f"{_ci(default['estimated_ratio_ci95'])}; the variance without curvatures is "
+           f"{_f(default['modes']['without']['variance_n2'], '.4f')} N^2."]
+    finite = [c for c in cells if c["oracle_ratio"] is not None and math.isfinite(c["oracle_ratio"])]
+    if finite:
+        best = min(finite, key=lambda c: c["oracle_ratio"])
+        worst = max(finite, key=lambda c: c["oracle_ratio"])
+        out.append(f"Over the map the oracle's ratio runs from {best['oracle_ratio']:.2f}"
+                   f"{_ci(best['oracle_ratio_ci95'])} ({describe(best, doc['defaults'])}) to "
+                   f"{worst['oracle_ratio']:.2f}{_ci(worst['oracle_ratio_ci95'])} ({describe(worst, doc['defaults'])}).")
+        inside = [c for c in finite if c["oracle_ratio"] <= hi]
+        reach = [c for c in finite if c["oracle_ratio_ci95"] and c["oracle_ratio_ci95"][0] <= hi]
+        if inside:
+            out.append(f"Table I's {lo:.2f}-{hi:.2f} holds the oracle's ratio at: "
+                       + "; ".join(describe(c, doc["defaults"]) for c in inside) + ".")
+        elif reach:
+            out.append(f"No cell's ratio lies in Table I's {lo:.2f}-{hi:.2f}; the interval reaches it at: "
+                       + "; ".join(describe(c, doc["defaults"]) for c in reach) + ".")
+        else:
+            out.append(f"No cell of the map reaches Table I's {lo:.2f}-{hi:.2f}, not even within its interval.")
+    return out
+
+
 def load(path) -> dict:
     with open(path, encoding="utf-8") as f:
         return json.load(f)
@@ -368,7 +397,8 @@ def main(argv=None) -> int:
         draw(doc, args.figure)
     print(f"profile {doc['profile']}, objects {', '.join(doc['objects'])}, {doc['seeds']} seeds per object\n")
     print(decomposition_table(doc) + "\n")
-    print(map_table(doc))
+    print(map_table(doc) + "\n")
+    print("\n".join(findings(doc)))
     print(f"\n{doc['runs']} runs on {doc['workers']} worker(s): {doc['wall_s']:.0f} s wall, {doc['cpu_s']:.0f} s CPU")
     return 0
 
