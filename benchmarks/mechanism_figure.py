@@ -56,7 +56,7 @@ def _map(ax, fig, doc, key, title, cmap, band: bool):
 
 
 def _axis(ax, doc, axis, label, scale):
-    pts = [c for c in cells if c["axis"] == axis] + [next(c for c in doc["cells"] if c["axis"] == "default")]
+    pts = [c for c in doc["cells"] if c["axis"] == axis] + [next(c for c in doc["cells"] if c["axis"] == "default")]
     pts.sort(key=lambda c: (c["multiple"][0] if c["axis"] == axis else 1.0))
     x = [(c["multiple"][0] if c["axis"] == axis else 1.0) * scale for c in pts]
     for key, colour, name in (("oracle_ratio", _COLOURS["oracle"], "oracle / without"),
