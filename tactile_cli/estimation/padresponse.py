@@ -219,8 +219,17 @@ def stationary_covariance(f: np.ndarray, hrow: np.ndarray, q: np.ndarray, r: flo
     return 0.5 * (x + x.T)
 
 
+#: the largest ``|M|_1 h`` of one Van Loan exponential: beyond it the product of its growing and
+#: decaying blocks loses Q (at 30: 1e-11 relative, at 60: 40 %, at 150: overflow); a longer
+#: interval (a gap of seconds in a recording) is halved until below it, then doubled back
+VAN_LOAN_MAX_NORM = 16.0
+
+
 def _discrete(m: np.ndarray, load_noise: float, h: float) -> tuple[np.ndarray, np.ndarray]:
     n = m.shape[0]
+    norm = float(np.abs(m).sum(axis=0).max()) * h
+    halvings = math.ceil(math.log2(norm / VAN_LOAN_MAX_NORM)) if norm > VAN_LOAN_MAX_NORM else 0
+    h = h / 2.0 ** halvings
     g = np.zeros((n, 1))
     g[1, 0] = 1.0
     v = np.zeros((2 * n, 2 * n))
@@ -231,6 +240,10 @@ def _discrete(m: np.ndarray, load_noise: float, h: float) -> tuple[np.ndarray, n
     f = e[n:, n:].T.copy()
     q = f @ e[:n, n:]
     q = 0.5 * (q + q.T)
+    for _ in range(halvings):  # over 2h: F(2h) = F(h)^2, Q(2h) = F(h) Q(h) F(h)^T + Q(h)
+        q = f @ q @ f.T + q
+        q = 0.5 * (q + q.T)
+        f = f @ f
     f.setflags(write=False)
     q.setflags(write=False)
     return f, q

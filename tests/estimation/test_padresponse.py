@@ -62,6 +62,22 @@ def test_expm_and_the_stationary_riccati_solution():
     assert np.allclose(again, p, rtol=1e-9, atol=1e-18)
 
 
+@pytest.mark.parametrize("gap_s", [0.6, 2.0, 9.4])
+def test_a_gap_of_seconds_between_frames_is_discretised_and_filtered(gap_s):
+    """A recording with a hole (frames seconds apart): (F, Q) over the gap are those of 1 ms
+    steps chained (F^k, sum F^i Q F^iT), and the stationary filter at that interval exists."""
+    model = P.RowModel(CAL.response)
+    f, q = model.discrete(gap_s)
+    k = round(gap_s / 1e-3)
+    f1, q1 = model.discrete(1e-3)
+    fk, qk = np.eye(model.size), np.zeros((model.size, model.size))
+    for _ in range(k):
+        fk, qk = f1 @ fk, f1 @ qk @ f1.T + q1
+    assert np.allclose(f, fk, rtol=1e-9, atol=1e-12) and np.allclose(q, qk, rtol=1e-8, atol=1e-9 * np.abs(qk).max())
+    a, gain = model.stationary(gap_s)
+    assert np.all(np.isfinite(a)) and np.all(np.isfinite(gain))
+
+
 def test_filter_and_smoother_return_a_load_step_the_pads_smear():
     """A load stepping from 2 to 4 N through the pads' lags and creep (no dead zone, threshold,
     offsets or noise), the grasp settled for :data:`SETTLED_S` before the first frame read: the
