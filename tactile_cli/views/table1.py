@@ -89,10 +89,11 @@ def _varying(runs: list[ModeSummary]) -> set[str]:
 
 def distinguishing(cells: list[dict]) -> list[str]:
     """The fewest parameters, in order of preference, that tell ``cells`` apart (each cell:
-    {parameter: value} of one group): top-level parameters first (``plant`` before the 50
-    ``plant.*`` values that follow from it), then the keys of tables, each alphabetically; a
-    parameter is kept when it tells apart two cells that the kept ones do not."""
-    keys = sorted({k for c in cells for k in c}, key=lambda k: ("." in k, k))
+    {parameter: value} of one group): the plant profile first (the 50 ``plant.*`` values and
+    the controller defaults that follow from it, such as ``fit_method``, come after it), then
+    the other top-level parameters, then the keys of tables, each alphabetically; a parameter
+    is kept when it tells apart two cells that the kept ones do not."""
+    keys = sorted({k for c in cells for k in c}, key=lambda k: (k != "plant", "." in k, k))
     kept: list[str] = []
     for key in keys:
         seen: dict = {}
