@@ -20,9 +20,10 @@ can be tried on a bag in one line:
   those the simulated run used.
 
 Run from ``recordings/make.sh`` after ``ellipse.mcap`` (``python make_sample_bag.py [OUT.bag]``);
-the bag is written with rosbags (LZ4 chunks: about 110 kB) and holds 1010 JointState
-messages (505 samples), 505 tactile frames and 4 markers. It lives in a folder of its own,
-so that ``tactile report recordings/`` reports the simulated samples only.
+the bag is written with rosbags (LZ4 chunks) and holds two JointState messages and one
+tactile frame per sample of the run, and one marker per protocol segment (the figures follow
+the run: the tests read them from the bag). It lives in a folder of its own, so that
+``tactile report recordings/`` reports the simulated samples only.
 """
 
 from __future__ import annotations

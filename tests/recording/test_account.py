@@ -5,21 +5,64 @@ steps' numbers), by every reader: a missing range or a short file is one warning
 from __future__ import annotations
 
 import json
+from dataclasses import dataclass
 
 import pytest
 
 from tactile_cli.recording import read_recording
 from tactile_cli.recording.account import Account, Ranges, ranges_text
+from tests.helpers import samples as S
 from tests.helpers.cli import strict_json
 from tests.helpers.guarded import run_cli
-from tests.helpers.mutate import messages, rewrite, start_ns
+from tests.helpers.mutate import messages, rewrite
 
-NS = 1_000_000_000
 STATUS = "tactile.status"
 STEP = "/manipulation/step"
 MEASURED = ("/joint_states", "/tactile_data")
-CUT = "holds 139 of the 505 iterations its tactile.status names: iterations 139-504 missing"
-HOLE = "holds 366 of the 505 iterations its tactile.status names: iterations 139-277 missing"
+
+
+@dataclass(frozen=True)
+class Cuts:
+    """Where the damaged copies of the sample lose their messages, chosen from its own steps: a
+    simulated run logs all the messages of an iteration at its step's stamp, so dropping what is
+    logged from step ``cut``'s stamp on leaves iterations 0 ... cut - 1, by construction."""
+
+    n: int  # the sample's iterations (its steps, counted by the mcap library)
+    cut: int  # the first iteration a cut file misses; a hole misses cut ... end - 1
+    end: int
+    cut_ns: int
+    end_ns: int
+    held: dict  # per mode, the iterations that a copy with the hole still holds
+
+    @property
+    def cut_text(self) -> str:
+        return (f"holds {self.cut} of the {self.n} iterations its tactile.status names: iterations "
+                f"{self.cut}-{self.n - 1} missing")
+
+    @property
+    def hole_text(self) -> str:
+        return (f"holds {self.n - (self.end - self.cut)} of the {self.n} iterations its tactile.status names: "
+                f"iterations {self.cut}-{self.end - 1} missing")
+
+
+@pytest.fixture(scope="module")
+def cuts(samples) -> Cuts:
+    run = S.steps(samples / "ellipse.mcap")
+    n = len(run)
+    assert [s.iteration for s in run] == list(range(n)) and n >= 6
+    assert int(messages(samples / "ellipse.mcap")[2][STATUS]["iterations"]) == n  # the status names them all
+    cut, end = n // 3, 2 * n // 3
+    kept = [s for s in run if not cut <= s.iteration < end]
+    return Cuts(n, cut, end, run[cut].log_time, run[end].log_time, S.mode_iterations(kept))
+
+
+MESSAGES = {  # the line each kind of damage gives, from the figures of the cut
+    "cut": lambda c: c.cut_text,
+    "hole": lambda c: c.hole_text,
+    "step hole": lambda c: c.hole_text,
+    "hole, no status": lambda c: (f"iterations {c.cut}-{c.end - 1} missing ({c.end - c.cut} of the {c.n} that the "
+                                  "/manipulation/step numbers run to)"),
+}
 
 
 def test_ranges_hold_any_order_and_name_the_gaps():
@@ -44,16 +87,16 @@ def test_an_account_without_steps_counts_the_samples():
 
 
 @pytest.fixture(scope="module")
-def damaged(samples, tmp_path_factory):
-    """The 505-iteration sample as a filter or a lost chunk leaves it (its metadata kept)."""
+def damaged(samples, cuts, tmp_path_factory):
+    """The sample as a filter or a lost chunk leaves it (its metadata kept): cut at the first
+    third of its iterations, or with a hole over the second third."""
     src = samples / "ellipse.mcap"
     folder = tmp_path_factory.mktemp("damaged")
-    t0 = start_ns(src)
-    hole = lambda t: t0 + 10 * NS <= t < t0 + 20 * NS  # noqa: E731
+    hole = lambda t: cuts.cut_ns <= t < cuts.end_ns  # noqa: E731
     _, _, meta = messages(src)
     without_status = {k: v for k, v in meta.items() if k != STATUS}
     return {
-        "cut": rewrite(src, folder / "cut.mcap", lambda tp, t, d: d if t < t0 + 10 * NS else None),
+        "cut": rewrite(src, folder / "cut.mcap", lambda tp, t, d: d if t < cuts.cut_ns else None),
         "hole": rewrite(src, folder / "hole.mcap", lambda tp, t, d: None if hole(t) else d),
         "step hole": rewrite(src, folder / "step.mcap", lambda tp, t, d: None if tp == STEP and hole(t) else d),
         "sample hole": rewrite(src, folder / "samples.mcap",
@@ -61,17 +104,25 @@ def damaged(samples, tmp_path_factory):
         "hole, no status": rewrite(src, folder / "nostatus.mcap", lambda tp, t, d: None if hole(t) else d,
                                    metadata=without_status),
         "cut, no steps": rewrite(src, folder / "nosteps.mcap",
-                                 lambda tp, t, d: None if tp == STEP or t >= t0 + 10 * NS else d),
+                                 lambda tp, t, d: None if tp == STEP or t >= cuts.cut_ns else d),
         "reversed": rewrite(src, folder / "reversed.mcap", order=lambda items: items[::-1]),
     }
 
 
-@pytest.mark.parametrize("kind, text", [
-    ("cut", CUT), ("hole", HOLE), ("step hole", HOLE),
-    ("hole, no status", "iterations 139-277 missing (139 of the 505 that the /manipulation/step numbers run to)"),
-])
-def test_every_reader_names_the_iterations_missing_in_one_line(damaged, tmp_path, kind, text):
+def test_the_damaged_copies_lose_what_the_cuts_say(damaged, cuts):
+    """The construction itself, counted by the mcap library: the steps each copy still holds."""
+    assert S.count(damaged["cut"], STEP) == cuts.cut
+    assert S.count(damaged["hole"], STEP) == S.count(damaged["step hole"], STEP) == cuts.n - (cuts.end - cuts.cut)
+    assert S.count(damaged["sample hole"], STEP) == cuts.n
+    assert S.count(damaged["sample hole"], "/tactile_data") == cuts.n - (cuts.end - cuts.cut)
+    no_steps = damaged["cut, no steps"]
+    assert S.count(no_steps, STEP) == 0 and S.count(no_steps, "/tactile_data") == cuts.cut
+
+
+@pytest.mark.parametrize("kind", list(MESSAGES))
+def test_every_reader_names_the_iterations_missing_in_one_line(damaged, cuts, tmp_path, kind):
     path = damaged[kind]
+    text = MESSAGES[kind](cuts)
     for args in (["info", path], ["fit", path, "--format", "json"], ["report", path, "--allow-incomplete"],
                  ["replay", path, "--save", tmp_path / "x.rrd", "--force"]):
         result = run_cli(*args)
@@ -80,8 +131,9 @@ def test_every_reader_names_the_iterations_missing_in_one_line(damaged, tmp_path
         assert lines == [f"warning: {path}: {text}"], (args, result.stderr)
 
 
-def test_the_cut_file_is_left_out_of_table_1_unless_asked_then_marked(damaged):
-    path = damaged["cut"]
+def test_the_cut_file_is_left_out_of_table_1_unless_asked_then_marked(damaged, cuts, samples):
+    path, CUT = damaged["cut"], cuts.cut_text
+    assert cuts.cut <= S.mode_iterations(S.steps(samples / "ellipse.mcap"))[True]  # the cut falls in the first mode
     refused = run_cli("report", path, "--format", "json")
     assert refused.code == 1 and refused.escaped is None
     assert refused.stdout == ""
@@ -91,15 +143,17 @@ def test_the_cut_file_is_left_out_of_table_1_unless_asked_then_marked(damaged):
         "Error: no complete recording among 1 file(s): 1 miss iterations they state (reported, marked, when "
         "incomplete runs are allowed)")
     rows = strict_json(run_cli("report", path, "--format", "json", "--allow-incomplete").stdout)
-    assert [r["iterations"] for r in rows] == [139]
+    assert [r["iterations"] for r in rows] == [cuts.cut]
     assert rows[0]["incomplete"] == [f"{path}: {CUT}"]
     table = run_cli("report", path, "--allow-incomplete").stdout
-    assert "| iterations with curvatures | 139 (incomplete) |" in table
+    assert f"| iterations with curvatures | {cuts.cut} (incomplete) |" in table
     assert f"reported as asked (incomplete runs allowed): {path}: {CUT}." in table
 
 
-def test_a_run_with_a_hole_does_not_enter_table_1_beside_complete_runs(damaged, samples):
+def test_a_run_with_a_hole_does_not_enter_table_1_beside_complete_runs(damaged, cuts, samples):
     hole, full, other = damaged["hole"], samples / "ellipse.mcap", samples / "circle.mcap"
+    whole = S.mode_iterations(S.steps(full))
+    assert cuts.held != whole  # the hole takes iterations of a mode
     result = run_cli("report", hole, other, "--format", "json")
     assert result.code == 0
     assert {r["object"] for r in strict_json(result.stdout)} == {"circle"}
@@ -107,29 +161,34 @@ def test_a_run_with_a_hole_does_not_enter_table_1_beside_complete_runs(damaged, 
     for order in ((hole, full), (full, hole)):
         for extra in ((), ("--allow-incomplete",)):
             rows = strict_json(run_cli("report", *order, "--format", "json", *extra).stdout)
-            assert [r["iterations"] for r in rows] == [280, 225] and not any("incomplete" in r for r in rows)
+            assert [r["iterations"] for r in rows] == [whole[True], whole[False]]
+            assert not any("incomplete" in r for r in rows)
     marked = strict_json(run_cli("report", hole, other, "--format", "json", "--allow-incomplete").stdout)
     ellipse = [r for r in marked if r["object"] == "ellipse"]
-    assert [r["iterations"] for r in ellipse] == [141, 225] and all(r["incomplete"] for r in ellipse)
+    assert [r["iterations"] for r in ellipse] == [cuts.held[True], cuts.held[False]]
+    assert all(r["incomplete"] for r in ellipse)
     csv = run_cli("report", hole, other, "--format", "csv", "--allow-incomplete").stdout
     assert csv.splitlines()[0].endswith(",files,incomplete,force_variance_ratio")
 
 
-def test_samples_missing_where_the_steps_are_whole_are_named_and_table_1_keeps_the_run(damaged):
+def test_samples_missing_where_the_steps_are_whole_are_named_and_table_1_keeps_the_run(damaged, cuts, samples):
     path = damaged["sample hole"]
     fit = run_cli("fit", path, "--format", "json")
     assert fit.code == 0
-    assert (f"warning: {path}: iterations 139-277 have no joint state with its tactile frame (139 of the 505 "
-            "steps read)") in fit.stderr
+    assert (f"warning: {path}: iterations {cuts.cut}-{cuts.end - 1} have no joint state with its tactile frame "
+            f"({cuts.end - cuts.cut} of the {cuts.n} steps read)") in fit.stderr
     rows = strict_json(run_cli("report", path, "--format", "json").stdout)  # its figures come from the steps
-    assert [r["iterations"] for r in rows] == [280, 225] and not any("incomplete" in r for r in rows)
+    whole = S.mode_iterations(S.steps(samples / "ellipse.mcap"))
+    assert [r["iterations"] for r in rows] == [whole[True], whole[False]]
+    assert not any("incomplete" in r for r in rows)
 
 
-def test_a_status_without_steps_counts_the_samples(damaged):
+def test_a_status_without_steps_counts_the_samples(damaged, cuts):
     path = damaged["cut, no steps"]
     result = run_cli("report", path, "--format", "json")
     assert result.code == 1
-    assert (f"{path}: holds 139 samples of the 505 iterations its tactile.status names (no /manipulation/step to "
+    assert (f"{path}: holds {cuts.cut} samples of the {cuts.n} iterations its tactile.status names (no "
+            "/manipulation/step to "
             "tell which are missing)") in result.stderr
 
 

@@ -2,8 +2,6 @@
 
 from __future__ import annotations
 
-import math
-
 import pytest
 
 from tactile_cli.errors import RecordingError, SelectionError
@@ -13,6 +11,7 @@ from tactile_cli.recording.rosmsgs import typestore
 from tactile_cli.recording import read_recording
 from tests.conftest import SAMPLES
 from tests.helpers import rosbags as RB
+from tests.helpers import samples as S
 
 SAMPLE_BAG = SAMPLES / "driver-layout" / "ellipse.bag"
 NS = 1_000_000_000
@@ -120,7 +119,14 @@ def test_the_sample_bag_has_its_phases():
     assert [p.use_curvatures for p in tl.phases] == [True, False]
     assert tl.phases[0].start_ns == rec.steps[0].stamp_ns and tl.phases[1].start_ns == switch.stamp_ns
     assert all(tl.mode_at(s.stamp_ns) is s.use_curvatures for s in rec.steps)
-    ranges = timeline_of(SAMPLE_BAG, parse_phases("0-20.15:with,20.15-:without"))  # as docs/real-hand.md gives them
+    # the same phases as time ranges, split between the run's last step with curvatures and its
+    # first without (as docs/real-hand.md gives them), from the bag's first message (rosbags)
+    bag = S.bag(SAMPLE_BAG)
+    at = S.switch_s(S.steps(SAMPLES / "ellipse.mcap"), bag.first_ns)
+    ranges = timeline_of(SAMPLE_BAG, parse_phases(f"0-{at}:with,{at}-:without"))
+    assert ranges.start_ns == bag.first_ns
     assert all(ranges.mode_at(s.stamp_ns) is s.use_curvatures for s in rec.steps)
-    assert math.isclose((switch.stamp_ns - ranges.start_ns) / NS, 20.177, abs_tol=1e-3)
+    # the bag starts with the first tactile frame, logged 0.3 ms after its stamp, before the joints
+    first = rec.measurements[0]
+    assert bag.first_ns == first.frame_stamp_ns + 300_000 < first.stamp_ns
     assert isinstance(parse_phases(PhaseRanges(())), PhaseRanges)

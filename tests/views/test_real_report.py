@@ -4,6 +4,7 @@ here with rosbags, figures for a paper, reports that say what differs."""
 from __future__ import annotations
 
 import math
+import re
 
 import numpy as np
 import pytest
@@ -16,6 +17,7 @@ from tactile_cli.views.plots import FigureStyle, draw, plot_data
 from tactile_cli.views.table1 import ORDER_NOTE, ModeSummary, aggregate, distinguishing, format_markdown, typed
 from tests.conftest import SAMPLES
 from tests.helpers import rosbags as RB
+from tests.helpers import samples as S
 from tests.helpers.cli import invoke, strict_json
 
 SAMPLE_BAG = SAMPLES / "driver-layout" / "ellipse.bag"
@@ -23,6 +25,32 @@ MARKER = "/controller/use_curvatures"
 FIXED_KEYS = {"object", "use_curvatures", "mean_force_n", "force_variance_n2", "iterations", "sim_ms_per_iteration",
               "compute_ms_per_iteration"}
 FIGURES = ("mean_force_n", "force_variance_n2", "iterations", "sim_ms_per_iteration")
+
+
+@pytest.fixture(scope="module")
+def run():
+    """The steps of the run the sample bag came from (decoded by mcap_ros2) and what the bag
+    holds (rosbags): the figures a test expects are computed from these."""
+    return S.steps(SAMPLES / "ellipse.mcap"), S.bag(SAMPLE_BAG)
+
+
+def ranges_of(run) -> str:
+    """The sample bag's phases as time ranges: split between its last sample with curvatures and
+    its first without, in seconds from its first message."""
+    at = S.switch_s(run[0], run[1].first_ns)
+    return f"0-{at}:with,{at}-:without"
+
+
+def printed(text: str, pattern: str) -> tuple[float, float]:
+    """The number a report prints where ``pattern`` has ``(NUMBER)``, and half a unit of its last
+    digit (the rounding of what it prints)."""
+    m = re.search(pattern.replace("(NUMBER)", r"([0-9.]+(?:e[-+]?[0-9]+)?)"), text)
+    assert m, (pattern, text)
+    shown = m.group(1)
+    mantissa = shown.split("e")[0]
+    decimals = len(mantissa.split(".")[1]) if "." in mantissa else 0
+    exponent = int(shown.split("e")[1]) if "e" in shown else 0
+    return float(shown), 0.5 * 10.0 ** (exponent - decimals) * (1 + 1e-9)
 
 
 def rows_of(*args) -> list[dict]:
@@ -66,36 +94,41 @@ def panel_data(fig) -> list[int]:
 # ------------------------------------------------------------------------ the sample bag
 
 
-def test_the_sample_bag_gives_table_one_with_both_modes():
+def test_the_sample_bag_gives_table_one_with_both_modes(run):
     rows = rows_of(SAMPLE_BAG, "--phase-topic", MARKER)
     assert [(r["object"], r["use_curvatures"]) for r in rows] == [("ellipse", True), ("ellipse", False)]
     for r in rows:
         assert FIXED_KEYS <= set(r) and isinstance(r["iterations"], int) and r["order_confounded"] is True
     assert_same_figures(rows, rows_of(SAMPLES / "ellipse.mcap"))
-    assert rows_of(SAMPLE_BAG, "--phases", "0-20.15:with,20.15-:without") == rows
+    assert rows_of(SAMPLE_BAG, "--phases", ranges_of(run)) == rows
     assert rows_of(SAMPLE_BAG, "--config", SAMPLE_BAG.parent / "hand.toml") == rows
 
 
-def test_the_sample_bag_in_markdown_says_what_it_measured():
+def test_the_sample_bag_in_markdown_says_what_it_measured(run):
     result = invoke("report", SAMPLE_BAG, "--phase-topic", MARKER)
     assert result.exit_code == 0
     text = result.stdout
     assert "measured time per iteration with curvatures [ms]" in text and "simulated time" not in text
-    assert "| variance ratio with / without | 8.95 |" in text and ORDER_NOTE in text
+    assert ORDER_NOTE in text
+    # the ratio of the variances of F_k with / without, numpy's on the run's steps, to the digits printed
+    variance = S.mode_variance(run[0])
+    ratio, rounding = printed(text, r"\| variance ratio with / without \| (NUMBER) \|")
+    assert ratio == pytest.approx(variance[True] / variance[False], abs=rounding)
     mixed = invoke("report", SAMPLE_BAG, SAMPLES / "ellipse.mcap", "--phase-topic", MARKER).stdout
     assert mixed.splitlines()[0] == "| | ellipse (measured) | ellipse |"  # never averaged with the simulation
-    assert "| time per iteration (simulated or measured) with curvatures [ms] | 72.0 (measured) | 72.0 (simulated) |" \
-        in mixed
+    ms = S.mode_ms_per_iteration(run[0])[True]  # the bag's samples are the run's steps' stamps
+    assert (f"| time per iteration (simulated or measured) with curvatures [ms] | {ms:.1f} (measured) | {ms:.1f} "
+            "(simulated) |") in mixed
 
 
-def test_without_phases_one_line_says_what_it_can_give():
+def test_without_phases_one_line_says_what_it_can_give(run):
     result = invoke("report", SAMPLE_BAG, "--format", "json")
     lines = [w for w in result.stderr.splitlines() if "no phases" in w]
     assert len(lines) == 1
     assert "one row of the whole recording (use_curvatures null" in lines[0]
     assert lines[0].endswith("(use --phases START-END:with,END-:without or --phase-topic TOPIC)")
     (row,) = strict_json(result.stdout)
-    assert row["use_curvatures"] is None and row["iterations"] == 505
+    assert row["use_curvatures"] is None and row["iterations"] == len(run[1].samples_ns) == run[1].frames
 
 
 def test_the_sample_bag_figure_agrees_with_its_simulated_run():
@@ -180,7 +213,7 @@ def test_a_driver_bag_figure_agrees_with_its_run(run_and_bags, tmp_path):
 # ------------------------------------------------------------------------ figures for a paper
 
 
-def test_figures_as_svg_and_pdf(tmp_path):
+def test_figures_as_svg_and_pdf(tmp_path, run):
     for fmt, magic in (("svg", b"<?xml"), ("pdf", b"%PDF")):
         out = tmp_path / fmt
         result = invoke("report", SAMPLES / "ellipse.mcap", "--plots", out, "--figure-format", fmt)
@@ -188,7 +221,13 @@ def test_figures_as_svg_and_pdf(tmp_path):
         (figure,) = out.iterdir()
         assert figure.name == f"ellipse.{fmt}" and figure.read_bytes().startswith(magic)
     svg = (tmp_path / "svg" / "ellipse.svg").read_text()
-    assert "σ² = 0.0797 N²" in svg and "with curvatures" in svg  # text stays text (searchable, editable)
+    assert "with curvatures" in svg  # text stays text (searchable, editable): the variances of F_k, as numpy's
+    labels = re.findall(r"σ² = ([0-9.e+-]+) N²", svg)
+    variance = S.mode_variance(run[0])
+    assert len(labels) == 2
+    for label, mode in zip(labels, (True, False)):
+        shown, rounding = printed(f"σ² = {label} N²", r"σ² = (NUMBER) N²")
+        assert shown == pytest.approx(variance[mode], abs=rounding), (label, mode)
     from PIL import Image
 
     out = tmp_path / "png"
@@ -249,6 +288,10 @@ def test_the_fewest_parameters_that_tell_groups_apart():
              {"plant": "sdh2", "plant.dt_ms": "2.0", "plant.restart_delay_ms": "26", "force_n": "4.0"},
              {"plant": "sdh2", "plant.dt_ms": "2.0", "plant.restart_delay_ms": "30", "force_n": "4.0"}]
     assert distinguishing(cells) == ["plant", "plant.restart_delay_ms"]
+    # a controller default that follows from the profile (fit_method: pad on sdh2, rolling on ideal)
+    profiles = [{"fit_method": "'rolling'", "plant": "ideal"}, {"fit_method": "'pad'", "plant": "sdh2"}]
+    assert distinguishing(profiles) == ["plant"]
+    assert distinguishing([*profiles, {"fit_method": "'rolling'", "plant": "sdh2"}]) == ["plant", "fit_method"]
     assert distinguishing([{"a": 1}, {"a": 1}]) == [] and distinguishing([]) == []
 
 
@@ -288,7 +331,7 @@ def test_compute_time_is_robust_to_a_suspended_process():
     assert m.value == pytest.approx(2.0, rel=0.003)
 
 
-def test_fit_takes_the_same_phases():
+def test_fit_takes_the_same_phases(run):
     result = invoke("fit", SAMPLE_BAG, "--phase-topic", MARKER, "--format", "json")
     assert result.exit_code == 0, result.stderr
     data = strict_json(result.stdout)
@@ -298,21 +341,35 @@ def test_fit_takes_the_same_phases():
         r = report[p["use_curvatures"]]
         assert p["iterations"] == r["iterations"] and p["force_variance_n2"] == pytest.approx(r["force_variance_n2"])
     assert {it["use_curvatures"] for it in data["iterations"]} == {True, False}
-    table = invoke("fit", SAMPLE_BAG, "--phases", "0-20.15:with,20.15-:without").stdout
-    assert "with curvatures             280" in table and "without curvatures          225" in table
-    assert "phases (the phases given: 0-20.15:with, 20.15-:without s from the first message)" in table
+    phases = ranges_of(run)
+    table = invoke("fit", SAMPLE_BAG, "--phases", phases).stdout
+    lines = table.splitlines()
+    header = next(line for line in lines if line.startswith("mode "))
+    right = header.index("iterations") + len("iterations")  # the column's numbers end under its name
+    for mode, iterations in S.mode_iterations(run[0]).items():
+        name = "with curvatures" if mode else "without curvatures"
+        (line,) = [line for line in lines if line.startswith(name + " ")]
+        assert line[:right].split() == [*name.split(), str(iterations)] and line[right] == " ", line
+    assert f"phases (the phases given: {phases.replace(',', ', ')} s from the first message)" in table
     csv_text = invoke("fit", SAMPLE_BAG, "--phase-topic", MARKER, "--format", "csv").stdout
     assert "use_curvatures" in csv_text.splitlines()[0].split(",")
 
 
-def test_samples_outside_the_phases_and_empty_phases_are_said():
-    result = invoke("report", SAMPLE_BAG, "--phases", "0-10:with,100-200:without", "--format", "json")
+def test_samples_outside_the_phases_and_empty_phases_are_said(run):
+    bag = run[1]
+    end = max(1, round((bag.last_ns - bag.first_ns) / 3e9))  # a third of the recording with curvatures,
+    late = math.ceil((bag.last_ns - bag.first_ns) / 1e9) + 10  # and a phase after its end
+    phases = f"0-{end}:with,{late}-{late + 100}:without"
+    inside = sum(bag.first_ns <= t < bag.first_ns + end * 10**9 for t in bag.samples_ns)
+    outside = len(bag.samples_ns) - inside
+    assert 0 < inside < len(bag.samples_ns)
+    result = invoke("report", SAMPLE_BAG, "--phases", phases, "--format", "json")
     assert result.exit_code == 0
-    assert "366 of 505 samples lie outside the phases (0-10:with, 100-200:without, from the phases given) and are " \
-           "left out" in result.stderr
-    assert "phase 100-200:without holds no sample" in result.stderr
+    assert (f"{outside} of {len(bag.samples_ns)} samples lie outside the phases ({phases.replace(',', ', ')}, from "
+            "the phases given) and are left out") in result.stderr
+    assert f"phase {late}-{late + 100}:without holds no sample" in result.stderr
     (row,) = strict_json(result.stdout)
-    assert row["use_curvatures"] is True and row["iterations"] == 505 - 366
+    assert row["use_curvatures"] is True and row["iterations"] == inside
     assert "order_confounded" not in row
 
 

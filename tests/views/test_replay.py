@@ -359,12 +359,17 @@ def test_a_streamed_replay_of_a_recording_without_steps(recording, tmp_path):
 
 
 def test_a_streamed_replay_names_what_the_recording_misses(tmp_path):
-    from tests.helpers.mutate import rewrite, start_ns
+    from tests.helpers import samples as S
+    from tests.helpers.mutate import rewrite
 
-    t0 = start_ns(SAMPLE)
-    cut = rewrite(SAMPLE, tmp_path / "cut.mcap", lambda topic, t, data: data if t < t0 + 10 * 10**9 else None)
+    # cut at the stamp of the step a third of the way (a simulated run logs an iteration's
+    # messages at its step's stamp): the iterations before it are what the copy holds
+    steps = S.log_times(SAMPLE, S.STEP)
+    n, kept = len(steps), len(steps) // 3
+    cut = rewrite(SAMPLE, tmp_path / "cut.mcap", lambda topic, t, data: data if t < steps[kept] else None)
+    assert S.count(cut, S.STEP) == kept
     done = replay.save_replay(cut, tmp_path / "cut.rrd")
-    text = "holds 139 of the 505 iterations its tactile.status names: iterations 139-504 missing"
+    text = f"holds {kept} of the {n} iterations its tactile.status names: iterations {kept}-{n - 1} missing"
     assert text in done.warnings
     ((info,),) = Rrd(done.target).column("info", "TextDocument:text", static=True)
     assert f"- warning: {text}" in info

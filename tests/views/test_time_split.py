@@ -33,5 +33,9 @@ def test_simulate_and_info_explain_the_simulated_time(tmp_path):
 
 
 def test_info_of_a_recording_without_a_run_says_what_its_duration_is():
-    info = invoke("info", SAMPLES / "driver-layout" / "ellipse.bag").stdout
-    assert "duration     36.305 s (first to last message)" in info
+    from tests.helpers import samples as S
+
+    path = SAMPLES / "driver-layout" / "ellipse.bag"
+    bag = S.bag(path)  # its first and last message, read with rosbags
+    info = invoke("info", path).stdout
+    assert f"duration     {(bag.last_ns - bag.first_ns) / 1e9:.3f} s (first to last message)" in info
