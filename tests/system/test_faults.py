@@ -134,16 +134,25 @@ def test_diverged_physics_ends_the_run_with_that_reason(tmp_path, monkeypatch):
     from tactile_cli.model.outcomes import Termination
     from tactile_cli.run.runner import simulate
 
-    calls = {"n": 0}
+    from tactile_cli.run import runner as runner_module
 
-    def finite(self):
-        calls["n"] += 1
+    calls = {"n": 0, "grasped": False}
+    grasp = runner_module.blind_grasp
+
+    def blind_grasp(*args, **kwargs):  # the manipulation starts when it returns
+        out = grasp(*args, **kwargs)
+        calls["grasped"] = True
+        return out
+
+    def finite(self):  # the physics diverges at the 5th check of the manipulation
+        calls["n"] += calls["grasped"]
         return calls["n"] < 5
 
+    monkeypatch.setattr(runner_module, "blind_grasp", blind_grasp)
     monkeypatch.setattr(plant_module.Plant, "finite", finite)
     summary = simulate(RunConfig(make_object("circle"), protocol=parse_protocol("+5c"), profile="ideal"),
                        tmp_path / "d.mcap")
     assert summary.ended.termination is Termination.DIVERGED and not summary.complete
     rec = read_recording(tmp_path / "d.mcap")
     assert rec.complete and rec.metadata["tactile.status"]["reason"] == Termination.DIVERGED.text
-    assert 1 <= len(rec.steps) < 5
+    assert 1 <= len(rec.steps) <= 5  # one check per iteration: the steps before the fault are kept
