@@ -181,3 +181,18 @@ def claim_headline(path: str = "docs/data/claim.json") -> None:
     cog.outl("")
     cog.outl(f"`{data['command']}`: {data['runs']} runs, {data['wall_s'] / 60:.1f} min on {data['cores']} cores "
              f"(plant `{rows[0]['plant']}`, {rows[0]['seeds']} seeds).")
+
+
+def sample_bag_switch() -> str:
+    """Where the sample bag's mode changes, as ``--phases`` writes it: the first marker
+    without curvatures, in seconds from the bag's first message, rounded down to 0.01 s."""
+    import math
+
+    from rosbags.rosbag1 import Reader
+
+    with Reader(ROOT / "recordings" / "driver-layout" / "ellipse.bag") as bag:
+        markers = [c for c in bag.connections if c.topic == "/controller/use_curvatures"]
+        for _, stamp, raw in bag.messages(connections=markers):
+            if raw[:1] == b"\x00":
+                return f"{math.floor((stamp - bag.start_time) / 1e7) / 100:.2f}"
+    raise SystemExit("the sample bag has no marker without curvatures")
