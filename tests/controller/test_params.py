@@ -58,14 +58,14 @@ def test_every_controller_field_has_a_paper_unit_key():
 
 
 def test_unset_calibration_is_the_hands_nominal_and_a_set_value_wins():
-    from tactile_cli.estimation.calibration import UNCALIBRATED, nominal
+    from tactile_cli.estimation.calibration import UNCALIBRATED
     from tactile_cli.model.pad import PadLayout
     from tactile_cli.plant.profiles import PROFILES
 
     p = ControllerParams()
     assert p.calibration == UNCALIBRATED and p.method == "rolling" and p.stiffness == (40.0, 8.0)
     sdh2 = PROFILES["sdh2"]
-    cal, method = nominal("sdh2", *sdh2.defaults(), PadLayout())
+    cal, method = sdh2.hand_calibration(*sdh2.defaults(), PadLayout())
     resolved = ControllerParams(joint_stiffness_nm_per_rad=(300.0, 60.0)).resolved(cal, method)
     assert resolved.fit_method == "pad" and resolved.joint_stiffness_nm_per_rad == (300.0, 60.0)  # the user's
     assert resolved.calibration.response == cal.response and resolved.unresolved() == ()

@@ -28,7 +28,7 @@ PERIOD_S = 0.072
 #: the DSA pad these tests simulate: fixed figures (a lower gain than the twin's, so that the
 #: dead zone takes a larger share; more creep), not the profile's defaults, which its
 #: calibration moves
-PAD = DSAModel(gain_counts_per_pa=10.90e-3, spread_m=0.002, creep_rate_per_s=0.025)
+PAD = DSAModel(gain_counts_per_pa=10.90e-3, spread_m=0.002, creep_rate_per_s=0.025, response_scale=0.375)
 
 
 def _finger(finger: int, centre, rolling_radius: float, gamma: float, guess, s_prev=None, phi_prev=None):

@@ -222,8 +222,9 @@ def test_spawn_failure_is_a_replay_error(recording, monkeypatch):
         raise RuntimeError("rerun viewer not found")
 
     monkeypatch.setattr(replay, "launch_viewer", fail)
-    with pytest.raises(replay.ReplayError, match="did not start.*--save OUT.rrd"):
+    with pytest.raises(replay.ReplayError, match="did not start") as err:
         replay.spawn(recording)
+    assert err.value.field == "save_path"  # the command line names its --save as the way out
 
 
 def test_a_dead_x_server_is_one_line_at_once(monkeypatch, tmp_path):
