@@ -1,4 +1,4 @@
-"""The claim experiment, timed: ``python -m benchmarks claim [--objects ...] [--seeds N] [--plant P]``.
+"""The claim experiment, timed: ``python -m benchmarks claim [--objects ...] [--seeds N] [--plant P] [--oracle]``.
 
 Runs :func:`tactile_cli.experiment.claim.run_claim` (what ``tactile experiment claim``
 runs) into a temporary folder (or ``--output``) with local worker processes, prints its
@@ -23,6 +23,7 @@ def main(argv=None) -> int:
     ap.add_argument("--seeds", type=int, default=10)
     ap.add_argument("--plant", default="sdh2")
     ap.add_argument("--workers", type=int, default=os.cpu_count() or 1)
+    ap.add_argument("--oracle", action="store_true", help="also the oracle rows (tactile experiment claim --oracle)")
     ap.add_argument("--output", default=None, help="folder to keep (and resume) the recordings in")
     ap.add_argument("--save", default=None, metavar="FILE.json",
                     help="also write the rows, the command, the runs and the wall time as JSON (the docs read it)")
@@ -37,7 +38,7 @@ def main(argv=None) -> int:
             runs[0] += len(todo)
             execute.execute(execute.plan(todo, out)[1], out, workers=args.workers)
 
-        rows = run_claim(Design(tuple(args.objects.split(",")), args.seeds, args.plant), out, run)
+        rows = run_claim(Design(tuple(args.objects.split(",")), args.seeds, args.plant, oracle=args.oracle), out, run)
         print(format_claim(rows))
         wall = time.perf_counter() - t0
         print(f"\n{runs[0]} runs on {args.workers} worker(s): {wall:.0f} s wall")

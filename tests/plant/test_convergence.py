@@ -40,8 +40,9 @@ def test_the_default_step_is_each_profiles_converged_step():
 
 
 def test_the_sdh2_default_step_converges_at_one_seed():
-    """The rounded rectangle (a polygon: its contacts are the hardest to integrate), without curvatures."""
-    _compare("sdh2", "rounded-rectangle", 1, False)
+    """The ellipse (a polygon: its contacts are the hardest to integrate), without curvatures, at
+    a seed whose figures at twice the default step are off (variance, mean force, turn, peak)."""
+    _compare("sdh2", "ellipse", 0, False)
 
 
 @pytest.mark.slow

@@ -41,7 +41,7 @@ class SDH2Params:
     ``MoveHand(false)``).
     """
 
-    dt_s: float = 0.0005
+    dt_s: float = 0.00025
     period_s: float = 0.072
     restart_delay_s: float = 0.022
     velocity_rad_s: float = 40.0 * _DEG
@@ -99,7 +99,9 @@ class SDH2Params:
 
 #: the ``sdh2`` plant's parameters as users set them (``[plant]`` tables, ``plant.KEY`` in grids)
 SDH2_SPECS = (
-    replace(DT_SPEC, plausible=(0, 0.5)),
+    replace(DT_SPEC, plausible=(0, 0.25),
+            source="converged at the profile's defaults: every figure of python -m benchmarks converge agrees at "
+                   "0.25 ms with 0.125 ms (at 0.5 ms the ellipse's force variance is 1.7x its 0.25 ms value)"),
     ParamSpec("period_ms", "period_s", "float", 1e-3, "ms", "iteration period: measure, compute, move",
               "Table I: 63.7-81.8 ms per iteration, mean 71.4 ms (72: a whole number of steps)", above=0,
               high=MAX_PERIOD_MS, plausible=(63.7, 81.8)),

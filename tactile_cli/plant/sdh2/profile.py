@@ -26,7 +26,7 @@ class SDH2Profile(Profile):
     plant_class, plant_specs = SDH2Params, SDH2_SPECS
     sensor_class, sensor_specs = DSAModel, DSA_SPECS
     rubber = True
-    converged_dt_s = 0.0005
+    converged_dt_s = 0.00025
 
     def check(self, plant: SDH2Params, sensor: DSAModel) -> None:
         """The tactile frame period must be at least one physics step (else endless frames a step)."""
