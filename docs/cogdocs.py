@@ -173,7 +173,7 @@ def claim_headline(path: str = "docs/data/claim.json") -> None:
             if not comp:
                 continue
             ci = comp.get("ratio_ci95") or (float("nan"), float("nan"))
-            verdict = r["verdict"] if key == "paired" else r.get("oracle_verdict", "-")
+            verdict = (r["verdict"] if key == "paired" else r.get("oracle_verdict", "-")).split(" (")[0]
             out.append(f"| {r['object']} | {label} | {comp['with']['force_variance_n2']:.4f} | "
                        f"{comp['without']['force_variance_n2']:.4f} | {comp['ratio']:.2f} "
                        f"[{ci[0]:.2f}, {ci[1]:.2f}] | {verdict} |")
