@@ -1,26 +1,36 @@
 """Benchmark: the local curvature against the simulation's truth, on the converged sdh2 twin.
 
-``python -m benchmarks curvature [--runs DIR] [--seeds 0-4] [--dt-ms 0.5] [--objects ...] [--json]``
+``python -m benchmarks curvature [--runs DIR] [--seeds 0-4] [--dt-ms 0.5] [--objects ...]
+[--profiles sdh2,ideal] [--json] [--save FILE]``
 
 Simulates (or reuses, in ``DIR``) the default protocol on the ``sdh2`` plant at the physics
-step ``--dt-ms`` (0.5 ms: converged within 10-20 %; the default 2 ms is not) and on the
-``ideal`` plant, for each object and seed, and scores every iteration after the first window
-(``k > m``) whose measurement was usable, per object and finger:
+step ``--dt-ms`` (its converged default, 0.5 ms) and on the ``ideal`` plant (its default
+step), for each object and seed, and scores every iteration after the first window
+(``k > m``) whose measurement was usable, per profile, object and finger:
 
 * **median / p90**: median and 90th percentile of ``|k - k_true| / k_true`` over the
   iterations with a *used* curvature where the truth is curved;
 * **used**: the share of those iterations with a used curvature (``curved``: the share of them
   where the truth is curved, the most a fit that refuses flat faces can use);
 * **cover**: the share of the used curvatures whose 95 % interval holds the truth;
+* **returned**: the share of the scored iterations where the method returned a curvature at
+  all (used or refused by the usability rule), and the median error of those curvatures
+  (``raw median``: what a refused free fit would have given);
+* the orientation: RMS error of the rolling estimator's gamma (the one every method shares)
+  and of the paper's Eq. (2), over every usable iteration, against the truth's turn since
+  the first sample;
 
 for ``tactile fit``'s default method (offline ``pad``: every frame, past and future), the
 controller's online estimate (the curvatures its step messages recorded), and the other
 methods offline (``rolling``, the paper's free regression ``geometric``, ``hyper``,
-``tangent``: their p90 is over the circles they returned, the rest refused with a reason).
+``tangent``; a circle the usability rule refuses has its reason, and counts in ``returned``).
 Then two checks: the ``ideal`` plant's ``rolling`` median within 2 %; and recordings in the
 SDH ROS driver's layout (a ROS 1 bag of a twin run's samples at the driver's 5 Hz joint
 rate with 30 frames/s, once as recorded and once with f2 lifting off for 2 s) still read,
 the last used radius within 10 % of the truth. The scoring reads ``/truth`` only here.
+
+``--save FILE`` writes the JSON document (what ``--json`` prints) to FILE as well;
+:func:`load` reads it back and :func:`markdown_table`, :func:`gamma_table` format it.
 """
 
 from __future__ import annotations
@@ -72,10 +82,17 @@ class Score:
     errors: list = dataclasses.field(default_factory=lambda: [[], []])
     covered: list = dataclasses.field(default_factory=lambda: [[], []])
     curved: list = dataclasses.field(default_factory=lambda: [0, 0])  # iterations where the truth is curved
+    returned: list = dataclasses.field(default_factory=lambda: [0, 0])  # a curvature returned, used or refused
+    raw: list = dataclasses.field(default_factory=lambda: [[], []])  # errors of every returned curvature
 
-    def add(self, finger: int, used: bool, kappa: float, low: float, high: float, k_true: float) -> None:
+    def add(self, finger: int, used: bool, kappa: float, low: float, high: float, k_true: float,
+            raw_kappa: float = math.nan) -> None:
         self.after[finger] += 1
         self.curved[finger] += math.isfinite(k_true) and k_true > 0
+        if math.isfinite(raw_kappa):
+            self.returned[finger] += 1
+            if math.isfinite(k_true) and k_true > 0:
+                self.raw[finger].append(abs(raw_kappa - k_true) / k_true)
         if not used:
             return
         self.used[finger] += 1
@@ -87,7 +104,9 @@ class Score:
         return Score([a + b for a, b in zip(self.after, other.after)], [a + b for a, b in zip(self.used, other.used)],
                      [a + b for a, b in zip(self.errors, other.errors)],
                      [a + b for a, b in zip(self.covered, other.covered)],
-                     [a + b for a, b in zip(self.curved, other.curved)])
+                     [a + b for a, b in zip(self.curved, other.curved)],
+                     [a + b for a, b in zip(self.returned, other.returned)],
+                     [a + b for a, b in zip(self.raw, other.raw)])
 
     def figures(self, finger: int) -> dict:
         e, c = np.array(self.errors[finger]), np.array(self.covered[finger])
@@ -95,7 +114,26 @@ class Score:
                 "p90": float(np.percentile(e, 90)) if len(e) else math.nan,
                 "used": self.used[finger] / self.after[finger] if self.after[finger] else math.nan,
                 "cover": float(c.mean()) if len(c) else math.nan, "n": int(len(e)),
-                "curved_share": self.curved[finger] / self.after[finger] if self.after[finger] else math.nan}
+                "curved_share": self.curved[finger] / self.after[finger] if self.after[finger] else math.nan,
+                "returned": self.returned[finger] / self.after[finger] if self.after[finger] else math.nan,
+                "raw_median": float(np.median(self.raw[finger])) if self.raw[finger] else math.nan,
+                "scored": self.after[finger]}
+
+
+@dataclasses.dataclass
+class Orientation:
+    """Squared errors of the two orientation estimates (rolling, Eq. (2)) against the truth."""
+
+    rolling: float = 0.0
+    paper: float = 0.0
+    n: int = 0
+
+    def merge(self, other: "Orientation") -> "Orientation":
+        return Orientation(self.rolling + other.rolling, self.paper + other.paper, self.n + other.n)
+
+    def figures(self) -> dict:
+        rms = (lambda total: math.degrees(math.sqrt(total / self.n)) if self.n else math.nan)
+        return {"rolling_rms_deg": rms(self.rolling), "paper_rms_deg": rms(self.paper), "iterations": self.n}
 
 
 def true_curvature(truth) -> tuple[float, float]:
@@ -110,8 +148,9 @@ def _signed(est) -> tuple[float, float, float]:
     return kappa, kappa - half, kappa + half
 
 
-def score_recording(path: pathlib.Path) -> dict[str, Score]:
-    """Every method offline and the online estimate of one recording, against its truth."""
+def score_recording(path: pathlib.Path) -> dict:
+    """Every method offline and the online estimate of one recording, against its truth
+    (a :class:`Score` each), and its orientation estimates (``"gamma"``: :class:`Orientation`)."""
     from tactile_cli.offline.fit import iter_fits, offline_pad, pad_inputs
     from tactile_cli.recording import decode, read_recording
 
@@ -121,9 +160,16 @@ def score_recording(path: pathlib.Path) -> dict[str, Score]:
     m = params.window
     offline = offline_pad(pad_inputs(rec.measurements, params, info.hand, info.layout), params)
     scores = {name: Score() for name in (*METHODS, "online")}
+    gamma = Orientation()
+    theta0 = None
     others = tuple(x for x in METHODS if x != "pad")
     for (it, extra), truth, step in zip(iter_fits(rec.measurements, params, info.hand, info.layout, "pad", others,
                                                   offline), rec.truth, rec.steps):
+        if theta0 is None:
+            theta0 = float(truth.object_pose[2])
+        if it.obs is not None:  # as tactile fit's evaluation: the turn since the first sample
+            turn = float(truth.object_pose[2]) - theta0
+            gamma = gamma.merge(Orientation((it.obs.gamma_rad - turn) ** 2, (it.obs.gamma_paper_rad - turn) ** 2, 1))
         if it.obs is None or it.iteration <= m:
             continue
         k_true = true_curvature(truth)
@@ -131,15 +177,28 @@ def score_recording(path: pathlib.Path) -> dict[str, Score]:
             fits = it.fits if name == "pad" else extra[name]
             for i in range(2):
                 est = fits[i] if fits else None
+                raw = _raw(est)
                 if est is not None and est.usable:
-                    scores[name].add(i, True, *_signed(est), k_true[i])
+                    scores[name].add(i, True, *_signed(est), k_true[i], raw)
                 else:
-                    scores[name].add(i, False, math.nan, math.nan, math.nan, k_true[i])
+                    scores[name].add(i, False, math.nan, math.nan, math.nan, k_true[i], raw)
         for i, f in enumerate(step.fits):  # the controller's own record (its method's signed curvature)
             if step.use_curvatures:
                 scores["online"].add(i, bool(f.used), f.curvature_per_m, f.curvature_low_per_m, f.curvature_high_per_m,
-                                     k_true[i])
+                                     k_true[i], f.curvature_per_m if f.ok else math.nan)
+    scores["gamma"] = gamma
     return scores
+
+
+def _raw(est) -> float:
+    """The curvature a fit returned, used or not (NaN when it returned none): the usable
+    radius's, else the fit's own (as ``tactile fit``'s evaluation)."""
+    if est is None or not est.fit.ok:
+        return math.nan
+    if est.usable:
+        return 1.0 / est.radius_m
+    k = float(est.fit.curvature_per_m)
+    return k if math.isfinite(k) else math.nan
 
 
 def driver_check(source: pathlib.Path, out_dir: pathlib.Path, lift: bool) -> dict:
@@ -194,16 +253,131 @@ def driver_check(source: pathlib.Path, out_dir: pathlib.Path, lift: bool) -> dic
     return out
 
 
-def _row(label: str, s: Score, p90: bool = False) -> str:
+LABELS = {"pad": "pad (`fit`'s default, offline)", "online": "controller online", "rolling": "rolling (offline)",
+          "geometric": "geometric (the paper's)", "hyper": "hyper", "tangent": "tangent"}
+ROWS = ("pad", "online", "rolling", "geometric", "hyper", "tangent")
+
+
+def _row(label: str, f: dict) -> str:
     cells = []
-    for i in range(2):
-        f = s.figures(i)
-        cells.append(f"{_pct(f['median'])} | {_pct(f['p90'])} | {_pct(f['used'], 0)} | {_pct(f['cover'], 0)}")
+    for i in (1, 2):
+        x = f[f"f{i}"]
+        cells.append(f"{_pct(x['median'])} | {_pct(x['p90'])} | {_pct(x['used'], 0)} | {_pct(x['cover'], 0)}")
     return f"| {label} | " + " | ".join(cells) + " |"
 
 
 def _pct(x: float, digits: int = 1) -> str:
-    return "-" if not math.isfinite(x) else f"{100 * x:.{digits}f}"
+    return "-" if x is None or not math.isfinite(x) else f"{100 * x:.{digits}f}"
+
+
+def load(path) -> dict:
+    """A document saved with ``--save``."""
+    with open(path, encoding="utf-8") as f:
+        return json.load(f)
+
+
+def markdown_table(doc: dict, profile: str, objects=None) -> str:
+    """Per object and estimate: per finger the median and p90 relative error of the used
+    curvatures (%), the share of iterations with a used one, and their 95 % coverage."""
+    by_object = doc["profiles"][profile]["objects"]
+    lines = ["| object / estimate | f1 median | f1 p90 | f1 used | f1 cover | f2 median | f2 p90 | f2 used | f2 cover |",
+             "|---|---:|---:|---:|---:|---:|---:|---:|---:|"]
+    for obj in (list(by_object) if objects is None else list(objects)) + ["all"]:
+        figures = doc["profiles"][profile]["all"] if obj == "all" else by_object[obj]
+        for name in ROWS:
+            label = LABELS[name]
+            if name == "online":
+                label += f" ({doc['profiles'][profile]['default_method']})"
+            lines.append(_row(f"{obj}: {label}", figures[name]))
+    return "\n".join(lines)
+
+
+def seeds_table(docs: dict, profile: str, rows=ROWS) -> str:
+    """The all-objects figures of several documents side by side (``docs``: label -> document,
+    e.g. the default seeds and held-out ones): per estimate, the median error and the shares
+    used and covered, f1 / f2."""
+    labels = list(docs)
+    head = "| estimate |" + "".join(f" {lab}: median error | {lab}: used | {lab}: 95 % cover |" for lab in labels)
+    lines = [head, "|---|" + "---:|---:|---:|" * len(labels)]
+    for name in rows:
+        cells = []
+        for lab in labels:
+            f = docs[lab]["profiles"][profile]["all"][name]
+            pair = lambda key, digits: " / ".join(_pct(f[k][key], digits) for k in ("f1", "f2"))  # noqa: E731
+            cells.append(f" {pair('median', 1)} % | {pair('used', 0)} % | {pair('cover', 0)} % |")
+        label = LABELS[name] + (f" ({docs[labels[0]]['profiles'][profile]['default_method']})" if name == "online" else "")
+        lines.append(f"| {label} |" + "".join(cells))
+    return "\n".join(lines)
+
+
+def refusal_table(doc: dict, profiles=("sdh2", "ideal"), methods=("geometric", "hyper", "tangent", "rolling")) -> str:
+    """Per profile and method (all objects, both fingers): the share of the scored iterations
+    whose curvature was used, refused without a circle (the short-arc tests, or no fit) and
+    refused by the usability rule (a circle whose own figures do not determine its radius),
+    and the median error of every circle returned, used or not."""
+    lines = ["| profile | method | used | refused: no circle | refused: by the usability rule | error of the circles "
+             "returned (median, f1 / f2) |", "|---|---|---:|---:|---:|---:|"]
+    for profile in profiles:
+        if profile not in doc["profiles"]:
+            continue
+        for name in methods:
+            f = doc["profiles"][profile]["all"][name]
+            scored = sum(f[k]["scored"] for k in ("f1", "f2"))
+            returned = sum(f[k]["returned"] * f[k]["scored"] for k in ("f1", "f2")) / scored
+            used = sum(f[k]["used"] * f[k]["scored"] for k in ("f1", "f2")) / scored
+            raw = " / ".join(_pct(f[k]["raw_median"], 0) for k in ("f1", "f2"))
+            lines.append(f"| `{profile}` | {LABELS[name]} | {_pct(used, 0)} % | {_pct(1 - returned, 0)} % "
+                         f"| {_pct(returned - used, 0)} % | {raw} % |")
+    return "\n".join(lines)
+
+
+def gamma_table(doc: dict, profiles=("sdh2", "ideal")) -> str:
+    """Per object: the RMS error of the rolling estimator's and of Eq. (2)'s gamma, per profile."""
+    head = "| object |" + "".join(f" `{p}` rolling | `{p}` Eq. (2) |" for p in profiles if p in doc["profiles"])
+    lines = [head, "|---|" + "---:|---:|" * sum(p in doc["profiles"] for p in profiles)]
+    objects = list(doc["profiles"][profiles[0]]["gamma"])
+    for obj in objects:
+        cells = []
+        for p in profiles:
+            if p in doc["profiles"]:
+                g = doc["profiles"][p]["gamma"][obj]
+                cells.append(f" {g['rolling_rms_deg']:.2f} deg | {g['paper_rms_deg']:.1f} deg |")
+        lines.append(f"| {obj} |" + "".join(cells))
+    return "\n".join(lines)
+
+
+def _score_profile(profile: str, objects, seeds, runs: pathlib.Path, dt_ms, t0: float) -> dict:
+    table: dict[str, dict] = {}
+    gamma: dict[str, Orientation] = {}
+    for obj in objects:
+        for seed in seeds:
+            name = f"sdh2_dt{dt_ms:g}_{obj}_s{seed}.mcap" if profile == "sdh2" else f"{profile}_{obj}_s{seed}.mcap"
+            path = simulate(runs / name, obj, seed, profile, dt_ms if profile == "sdh2" else None)
+            scores = score_recording(path)
+            gamma[obj] = gamma.get(obj, Orientation()).merge(scores.pop("gamma"))
+            for key, sc in scores.items():
+                table.setdefault(obj, {}).setdefault(key, Score())
+                table[obj][key] = table[obj][key].merge(sc)
+            print(f"scored {path.name} ({time.perf_counter() - t0:.0f} s)", file=sys.stderr)
+    total = {key: Score() for key in ROWS}
+    for by in table.values():
+        for key in total:
+            total[key] = total[key].merge(by[key])
+    return {"default_method": _default_method(runs, profile, objects[0], seeds[0], dt_ms),
+            "objects": {obj: {key: {f"f{i + 1}": sc.figures(i) for i in range(2)} for key, sc in by.items()}
+                        for obj, by in table.items()},
+            "all": {key: {f"f{i + 1}": sc.figures(i) for i in range(2)} for key, sc in total.items()},
+            "gamma": {obj: g.figures() for obj, g in gamma.items()},
+            "curved_share": {obj: by["pad"].figures(0)["curved_share"] for obj, by in table.items()}}
+
+
+def _default_method(runs: pathlib.Path, profile: str, obj: str, seed: int, dt_ms) -> str:
+    """The curvature estimate the controller used in a run of this profile (its recorded parameter)."""
+    from tactile_cli.recording import decode, read_recording
+
+    name = f"sdh2_dt{dt_ms:g}_{obj}_s{seed}.mcap" if profile == "sdh2" else f"{profile}_{obj}_s{seed}.mcap"
+    rec = read_recording(runs / name)
+    return decode(rec.metadata, rec.path).controller.method
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -211,59 +385,51 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--runs", default="curvature-runs", help="folder of the recordings (made where missing)")
     parser.add_argument("--seeds", default="0-4", help="seeds, e.g. 0-4 or 0,2")
     parser.add_argument("--objects", default=",".join(OBJECTS))
+    parser.add_argument("--profiles", default="sdh2,ideal", help="plant profiles to score every method on")
     parser.add_argument("--dt-ms", type=float, default=0.5, help="the sdh2 plant's physics step (ms)")
     parser.add_argument("--no-checks", action="store_true", help="skip the ideal and driver-layout checks")
     parser.add_argument("--json", action="store_true", help="one JSON object instead of the tables")
+    parser.add_argument("--save", default=None, help="also write the JSON document to this file")
     args = parser.parse_args(argv)
     runs = pathlib.Path(args.runs)
     runs.mkdir(parents=True, exist_ok=True)
     seeds, objects = parse_seeds(args.seeds), [o for o in args.objects.split(",") if o]
+    profiles = [p for p in args.profiles.split(",") if p]
     t0 = time.perf_counter()
-    table: dict[str, dict[str, Score]] = {}
-    for obj in objects:
-        for seed in seeds:
-            path = simulate(runs / f"sdh2_dt{args.dt_ms:g}_{obj}_s{seed}.mcap", obj, seed, "sdh2", args.dt_ms)
-            for name, s in score_recording(path).items():
-                table.setdefault(obj, {}).setdefault(name, Score())
-                table[obj][name] = table[obj][name].merge(s)
-            print(f"scored {path.name} ({time.perf_counter() - t0:.0f} s)", file=sys.stderr)
+    scored = {p: _score_profile(p, objects, seeds, runs, args.dt_ms, t0) for p in profiles}
     checks = {}
     if not args.no_checks:
-        ideal = Score()
-        for obj in objects:
-            for seed in seeds:
-                path = simulate(runs / f"ideal_{obj}_s{seed}.mcap", obj, seed, "ideal", None)
-                ideal = ideal.merge(score_recording(path)["rolling"])
-        checks["ideal_rolling"] = {f"f{i + 1}": ideal.figures(i) for i in range(2)}
+        if "ideal" in scored:
+            checks["ideal_rolling"] = scored["ideal"]["all"]["rolling"]
+        else:
+            ideal = Score()
+            for obj in objects:
+                for seed in seeds:
+                    path = simulate(runs / f"ideal_{obj}_s{seed}.mcap", obj, seed, "ideal", None)
+                    ideal = ideal.merge(score_recording(path)["rolling"])
+            checks["ideal_rolling"] = {f"f{i + 1}": ideal.figures(i) for i in range(2)}
         source = runs / f"sdh2_dt{args.dt_ms:g}_circle_s{seeds[0]}.mcap"
         simulate(source, "circle", seeds[0], "sdh2", args.dt_ms)
         checks["driver_layout"] = [driver_check(source, runs, lift) for lift in (False, True)]
-    data = {"plant": "sdh2", "dt_ms": args.dt_ms, "seeds": seeds,
-            "objects": {obj: {name: {f"f{i + 1}": s.figures(i) for i in range(2)} for name, s in by.items()}
-                        for obj, by in table.items()}, "checks": checks}
+    data = {"dt_ms": args.dt_ms, "seeds": seeds, "objects": objects, "profiles": scored, "checks": checks}
+    text = json.dumps(data, indent=1, allow_nan=True)
+    if args.save:
+        with open(args.save, "w", encoding="utf-8") as f:
+            f.write(text + "\n")
     if args.json:
-        print(json.dumps(data, indent=1, allow_nan=True))
+        print(text)
         return 0
-    print(f"sdh2 plant at dt {args.dt_ms:g} ms, default protocol, seeds {args.seeds}; per finger: median and p90 of "
-          "|k - k_true| / k_true over the iterations after the first window with a used curvature (%), the share of "
-          "those iterations with one (used %), the share of the used ones whose 95 % interval holds the truth "
-          "(cover %)\n")
-    print("| object / estimate | f1 median | f1 p90 | f1 used | f1 cover | f2 median | f2 p90 | f2 used | f2 cover |")
-    print("|---|---:|---:|---:|---:|---:|---:|---:|---:|")
-    labels = {"pad": "fit default (pad, offline)", "online": "controller online (pad)", "rolling": "rolling (offline)",
-              "geometric": "geometric (the paper's)", "hyper": "hyper", "tangent": "tangent"}
-    for obj, by in table.items():
-        for name in ("pad", "online", "rolling", "geometric", "hyper", "tangent"):
-            print(_row(f"{obj}: {labels[name]}", by[name]))
-    total = {name: Score() for name in ("pad", "online", "rolling", "geometric", "hyper", "tangent")}
-    for by in table.values():
-        for name in total:
-            total[name] = total[name].merge(by[name])
-    for name, s in total.items():
-        print(_row(f"all: {labels[name]}", s))
-    curved = {obj: by["pad"].figures(0)["curved_share"] for obj, by in table.items()}
-    print("\nshare of the scored iterations where the truth is curved (f1): " +
-          ", ".join(f"{obj} {_pct(v, 0)} %" for obj, v in curved.items()))
+    for profile in profiles:
+        step = f"at dt {args.dt_ms:g} ms" if profile == "sdh2" else "at its default step"
+        print(f"{profile} plant {step}, default protocol, seeds {args.seeds}; per finger: median and p90 of "
+              "|k - k_true| / k_true over the iterations after the first window with a used curvature (%), the share "
+              "of those iterations with one (used %), the share of the used ones whose 95 % interval holds the truth "
+              "(cover %)\n")
+        print(markdown_table(data, profile))
+        print("\nshare of the scored iterations where the truth is curved (f1): " +
+              ", ".join(f"{obj} {_pct(v, 0)} %" for obj, v in scored[profile]["curved_share"].items()) + "\n")
+    print(refusal_table(data, profiles) + "\n")
+    print(gamma_table(data, profiles))
     if checks:
         ideal = checks["ideal_rolling"]
         print(f"\nideal plant, rolling: median {_pct(ideal['f1']['median'])} / {_pct(ideal['f2']['median'])} % "

@@ -1,6 +1,6 @@
 """Circle-fit benchmark: this project's fits against PyPI ``circle-fit`` and scikit-image.
 
-``python -m benchmarks fit [--trials N] [--seed S]``
+``python -m benchmarks fit [--trials N] [--seed S] [--save FILE]``
 
 Every method sees the same points: 30 points equally spaced on an arc of a circle of
 radius 30 mm (arcs of 5, 20, 90 and 360 deg), Gaussian noise of 0.05 or 0.5 mm on each
@@ -22,7 +22,9 @@ Reported per arc, noise and method (Markdown table on stdout):
 * silent bad: accepted fits whose radius is off by more than 50 %;
 * us/fit: median wall time of one call (microseconds).
 
-The peers are optional imports; a missing one is reported and skipped.
+The peers are optional imports; a missing one is reported and skipped. ``--save FILE``
+writes the rows as a JSON document (``rows``: arc_deg, noise_mm, method and the figures
+above in mm, shares and microseconds; ``versions`` of the peers).
 """
 
 from __future__ import annotations
@@ -179,7 +181,9 @@ def main(argv: list[str] | None = None) -> int:
                                      description=__doc__.split("\n\n")[0])
     parser.add_argument("--trials", type=int, default=500, help="trials per arc and noise")
     parser.add_argument("--seed", type=int, default=20261213, help="random seed")
+    parser.add_argument("--save", default=None, help="also write the rows as a JSON document to this file")
     args = parser.parse_args(argv)
+    saved = []
     table, notes = methods()
     for note in notes:
         print(f"note: {note}", file=sys.stderr)
@@ -199,6 +203,10 @@ def main(argv: list[str] | None = None) -> int:
                 ref = stats["geometric (ours)"]["rmse"]
                 for name, st in stats.items():
                     ratio = st["rmse"] / ref if ref > 0.0 else math.nan
+                    saved.append({"arc_deg": span, "noise_mm": noise * 1e3, "method": name,
+                                  "rmse_mm": st["rmse"] * 1e3, "rmse_over_geo": ratio, "median_mm": st["median"] * 1e3,
+                                  "flagged": st["flagged"], "silent_bad": st["silent_bad"],
+                                  "us_per_fit": st["seconds"] * 1e6})
                     print(f"| {span:.0f} deg | {noise * 1e3:.2f} | {name} | "
                           f"{_fmt(st['rmse'] * 1e3, '.3f')} | {_fmt(ratio, '.3f')} | "
                           f"{_fmt(st['median'] * 1e3, '.3f')} | {st['flagged']:.1%} | "
@@ -208,6 +216,20 @@ def main(argv: list[str] | None = None) -> int:
           "exception or non-finite radius. silent bad = "
           f"accepted but radius off by > {BAD_REL_ERROR:.0%}. RMSE and median over accepted "
           "fits; RMSE / geo relative to the geometric fit's RMSE on the same data.")
+    if args.save:
+        import json
+        from importlib import metadata
+
+        versions = {}
+        for dist in ("circle-fit", "scikit-image", "numpy"):
+            try:
+                versions[dist] = metadata.version(dist)
+            except metadata.PackageNotFoundError:
+                versions[dist] = None
+        doc = {"trials": args.trials, "seed": args.seed, "points": N_POINTS, "radius_mm": RADIUS_M * 1e3,
+               "versions": versions, "notes": notes, "rows": saved}
+        with open(args.save, "w", encoding="utf-8") as f:
+            f.write(json.dumps(doc, indent=1, allow_nan=True) + "\n")
     return 0
 
 

@@ -34,8 +34,25 @@ def run_tactile(*args) -> tuple[float, float, int]:
     return time.perf_counter() - t, usage.ru_maxrss / 1024, proc.returncode
 
 
-def long_recordings(sample: pathlib.Path, seconds: float = 3600.0) -> None:
-    """Print the long-recording tables (see the module docstring)."""
+RAW_MCAP = ("import sys; from mcap.reader import make_reader; from mcap_ros2.decoder import DecoderFactory\n"
+            "with open(sys.argv[1], 'rb') as f:\n"
+            "    sum(1 for _ in make_reader(f, decoder_factories=[DecoderFactory()]).iter_decoded_messages())")
+
+
+def run_raw_mcap(path) -> tuple[float, float, int]:
+    """Every message of ``path`` decoded by the ``mcap`` library and ``mcap_ros2`` in a fresh
+    process (the baseline a user's own script sets): (wall s, peak RSS MiB, exit status)."""
+    t = time.perf_counter()
+    proc = subprocess.Popen([sys.executable, "-c", RAW_MCAP, str(path)], stdout=subprocess.DEVNULL,
+                            stderr=subprocess.DEVNULL)
+    _, status, usage = os.wait4(proc.pid, 0)
+    proc.returncode = os.waitstatus_to_exitcode(status)
+    return time.perf_counter() - t, usage.ru_maxrss / 1024, proc.returncode
+
+
+def long_recordings(sample: pathlib.Path, seconds: float = 3600.0) -> dict:
+    """Print the long-recording tables (see the module docstring); return their figures."""
+    out: dict = {"driver": [], "replay": []}
     with tempfile.TemporaryDirectory() as tmp:
         tmp = pathlib.Path(tmp)
         print("\n## tactile fit of a driver recording (joint states 5 Hz + mimic, 30 frames/s), fresh process\n")
@@ -50,12 +67,17 @@ def long_recordings(sample: pathlib.Path, seconds: float = 3600.0) -> None:
                 state = "" if code == 0 else f" (exit {code})"
                 print(f"| {container} | {length / 60:.0f} min | {int(length * 5)} | {int(length * 30)} | "
                       f"{wall:.1f}{state} | {mib:.0f} |")
+                out["driver"].append({"container": container, "seconds": length, "joint_samples": int(length * 5),
+                                      "frames": int(length * 30), "wall_s": wall, "peak_mib": mib, "exit": code})
         print(f"\none hour fitted in {worst:.1f} s at most (target < {TARGET_HOUR_S:.0f} s): "
               f"{'ok' if worst < TARGET_HOUR_S else 'TOO SLOW'}")
         print(f"\n## replay --save and fit --rerun of a {REPLAY_ITERATIONS}-iteration run, fresh process\n")
         print("| command | iterations | wall [s] | peak RSS [MiB] |\n|---|---:|---:|---:|")
         for n in (REPLAY_ITERATIONS // 4, REPLAY_ITERATIONS):
             run = tiled_run(sample, tmp / f"run{n}.mcap", n)
+            wall, mib, code = run_raw_mcap(run)
+            print(f"| baseline: raw mcap + mcap_ros2, every message | {n} | {wall:.1f} | {mib:.0f} |")
+            out["replay"].append({"command": "raw mcap", "iterations": n, "wall_s": wall, "peak_mib": mib, "exit": code})
             for label, args in (("replay --save", ("replay", run, "--save", tmp / "r.rrd", "--force")),
                                 ("fit --rerun", ("fit", run, "--rerun", tmp / "f.rrd", "--force"))):
                 wall, mib, code = run_tactile(*args)
@@ -63,3 +85,5 @@ def long_recordings(sample: pathlib.Path, seconds: float = 3600.0) -> None:
                 ok = "" if n < REPLAY_ITERATIONS else (" ok" if wall < TARGET_REPLAY_S and mib < TARGET_REPLAY_MIB
                                                         else " TOO MUCH")
                 print(f"| {label} | {n} | {wall:.1f}{state}{ok} | {mib:.0f} |")
+                out["replay"].append({"command": label, "iterations": n, "wall_s": wall, "peak_mib": mib, "exit": code})
+    return out

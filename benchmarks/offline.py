@@ -1,11 +1,14 @@
 """Benchmark of the offline commands: ``tactile fit`` (decode vs compute) and ``tactile report``.
 
-``python -m benchmarks.offline [RECORDING] [--repeat N]`` prints a Markdown table:
+``python -m benchmarks.offline [RECORDING] [--repeat N] [--short] [--save FILE]`` prints Markdown tables:
 
 * fit of one recording (default ``recordings/ellipse.mcap``): decoding the MCAP
   (:func:`read_recording`) against computing (:func:`analysis.fit_recording`), the per-method
   comparison against truth, and the whole ``fit_file`` + JSON; totals and per iteration,
   median of ``--repeat`` runs (default 5). Target: the whole recording fitted in < 0.5 s.
+* the baseline a user would otherwise write: the raw ``mcap`` library with ``mcap_ros2``'s
+  decoder (a fresh decoder factory per file, as a script's one call) iterating every decoded
+  message of the file, and only the joint states and tactile frames;
 * report over the sample recordings: time, and the tracemalloc peak over the 4 files
   against the same 4 files listed 5 times (streaming: the peak must not grow).
 * long recordings (:mod:`benchmarks.long`, skipped with ``--short``): ``tactile fit``
@@ -54,6 +57,18 @@ def peak_bytes(fn) -> int:
         tracemalloc.stop()
 
 
+def raw_mcap_decode(path, topics=None) -> int:
+    """Every decoded message of ``path`` through the ``mcap`` library and ``mcap_ros2``'s decoder
+    (the messages of ``topics`` only, when given): what a user's own script would do. Returns
+    the message count."""
+    from mcap.reader import make_reader
+    from mcap_ros2.decoder import DecoderFactory
+
+    with open(path, "rb") as f:
+        reader = make_reader(f, decoder_factories=[DecoderFactory()])
+        return sum(1 for _ in reader.iter_decoded_messages(topics=topics))
+
+
 def main(argv=None) -> int:
     from tactile_cli.offline import fit as analysis
     from tactile_cli.offline.fit import fit_file, refit
@@ -67,7 +82,9 @@ def main(argv=None) -> int:
     ap.add_argument("--repeat", type=int, default=5, help="runs per measurement; the median is reported")
     ap.add_argument("--short", action="store_true", help="leave out the long recordings")
     ap.add_argument("--seconds", type=float, default=3600.0, help="length of the long driver recording (s)")
+    ap.add_argument("--save", default=None, help="also write every figure as a JSON document to this file")
     args = ap.parse_args(argv)
+    doc: dict = {"repeat": max(1, args.repeat)}
     folder = _recordings_dir() if args.recording is None else None
     path = pathlib.Path(args.recording) if args.recording else folder / "ellipse.mcap"
     r = max(1, args.repeat)
@@ -92,6 +109,8 @@ def main(argv=None) -> int:
 
     t_whole, _ = _median_time(lambda: fit_file(path), r)
     t_json, _ = _median_time(whole_json, r)
+    t_raw_all, n_raw = _median_time(lambda: raw_mcap_decode(path), r)
+    t_raw_meas, _ = _median_time(lambda: raw_mcap_decode(path, ["/joint_states", "/tactile_data"]), r)
 
     rows = [
         ("decode MCAP, all topics (read_recording)", t_all),
@@ -100,7 +119,13 @@ def main(argv=None) -> int:
         (f"compute: {len(others)} other methods + evaluate (refit)", t_cmp),
         ("whole fit_file (decode + fit + truth + online check)", t_whole),
         ("the same, streamed as JSON", t_json),
+        (f"baseline: raw mcap + mcap_ros2, every decoded message ({n_raw})", t_raw_all),
+        ("baseline: raw mcap + mcap_ros2, joint states + tactile frames", t_raw_meas),
     ]
+    doc["fit"] = {"recording": path.name, "iterations": n, "method": result.method,
+                  "decode_all_s": t_all, "decode_measurements_s": t_meas, "fit_recording_s": t_fit,
+                  "other_methods_s": t_cmp, "others": others, "fit_file_s": t_whole, "fit_json_s": t_json,
+                  "raw_mcap_all_s": t_raw_all, "raw_mcap_messages": n_raw, "raw_mcap_measurements_s": t_raw_meas}
     print(f"## tactile fit {path} ({n} iterations, median of {r})\n")
     print("| step | total [ms] | per iteration [ms] |\n|---|---:|---:|")
     for label, t in rows:
@@ -123,11 +148,20 @@ def main(argv=None) -> int:
         print(f"| tracemalloc peak, {len(files)} files | {peak1 / 2**20:.2f} MiB |")
         print(f"| tracemalloc peak, same files x 5 ({5 * len(files)}) | {peak5 / 2**20:.2f} MiB |")
         grows = peak5 > 1.5 * peak1  # a few hundred KiB of cyclic garbage (decoder classes) wait for the GC
+        t_raw, _ = _median_time(lambda: [raw_mcap_decode(p) for p in files], max(1, r // 2))
+        print(f"| baseline: raw mcap + mcap_ros2, every message of the {len(files)} files | {t_raw * 1e3:.0f} ms |")
         print(f"\nstreaming: peak x5 / peak x1 = {peak5 / peak1:.2f} ({'GROWS' if grows else 'ok, does not grow'})")
+        doc["report"] = {"files": [p.name for p in files], "report_s": t_rep, "peak_mib": peak1 / 2**20,
+                         "peak_x5_mib": peak5 / 2**20, "raw_mcap_all_s": t_raw}
     if not args.short:
         from benchmarks.long import long_recordings
 
-        long_recordings(folder / "ellipse.mcap", args.seconds)
+        doc["long"] = long_recordings(folder / "ellipse.mcap", args.seconds)
+    if args.save:
+        import json
+
+        with open(args.save, "w", encoding="utf-8") as f:
+            f.write(json.dumps(doc, indent=1) + "\n")
     return 0
 
 

@@ -1,6 +1,6 @@
 """Benchmark: one default `simulate` run against bare pymunk stepping of the same scene.
 
-``python -m benchmarks sim [--object NAME] [--plant sdh2|ideal] [--repeat N] [--json]``
+``python -m benchmarks sim [--object NAME[,NAME...]] [--plant sdh2|ideal[,...]] [--repeat N] [--json] [--save FILE]``
 prints the wall time of a whole run including the recording, split into physics, sensor
 model, controller and logging, and its ratio to stepping the same pymunk space (fingers,
 object, grasp) the same number of times with nothing else going on. Each repeat measures both, one after the other
@@ -16,6 +16,11 @@ targets, IK), ``logging_share``, ``sensor_share``, ``physics_share`` and ``contr
 would have if its physics and its blind grasp cost no more than their bare stepping: what the
 rest of the run costs alone; no change inside the physics loops can take the ratio below it),
 and the run's size.
+
+Several objects or plants (comma-separated) are measured one after another, each as above.
+``--save FILE`` writes a JSON document: ``runs``, one entry per (plant, object) with the
+``--json`` figures and ``parts``, the fastest run's wall time per part (s); and ``cpus``, the
+machine's CPU count.
 """
 
 from __future__ import annotations
@@ -123,25 +128,53 @@ def measure(config, repeat: int) -> tuple[list, dict]:
     return rows, figures
 
 
+def parts_of(rows) -> dict:
+    """The fastest run's wall time per part (s), with ``other``, ``total`` and ``bare``."""
+    total, bare, summary, _, c_level = min(rows, key=lambda r: r[0])
+    w = {k: getattr(summary.wall, k) for k in PARTS}
+    return {**{k: round(v, 4) for k, v in w.items()}, "other": round(total - sum(w.values()), 4),
+            "total": round(total, 4), "bare": round(bare, 4), "bare_c": round(c_level, 4),
+            "sim_time_s": round(summary.sim_time_s, 3)}
+
+
 def main(argv=None) -> int:
+    import os
+
     from tactile_cli.run.config import RunConfig
     from tactile_cli.model.objects import make_object
     from tactile_cli.plant.profiles import DEFAULT_PROFILE, NAMES
 
     ap = argparse.ArgumentParser(prog="python -m benchmarks sim", description=__doc__.splitlines()[0])
-    ap.add_argument("--object", default="ellipse")
-    ap.add_argument("--plant", choices=NAMES, default=DEFAULT_PROFILE, help="plant profile")
+    ap.add_argument("--object", default="ellipse", help="object, or several comma-separated")
+    ap.add_argument("--plant", default=DEFAULT_PROFILE, help=f"plant profile ({', '.join(NAMES)}), or several")
     ap.add_argument("--repeat", type=int, default=3)
     ap.add_argument("--json", action="store_true", help="one JSON line of median figures instead of the table")
+    ap.add_argument("--save", default=None, help="also write the figures of every run as one JSON document")
     args = ap.parse_args(argv)
-    rows, figures = measure(RunConfig(make_object(args.object), profile=args.plant), max(args.repeat, 1))
-    if args.json:
-        print(json.dumps(figures))
-        return 0
+    plants = [p for p in args.plant.split(",") if p]
+    for p in plants:
+        if p not in NAMES:
+            ap.error(f"argument --plant: invalid choice: {p!r} (choose from {', '.join(NAMES)})")
+    saved = []
+    for plant in plants:
+        for obj in [o for o in args.object.split(",") if o]:
+            rows, figures = measure(RunConfig(make_object(obj), profile=plant), max(args.repeat, 1))
+            saved.append({**figures, "parts": parts_of(rows)})
+            if args.json:
+                print(json.dumps(figures), flush=True)
+            else:
+                _print_table(rows, figures, plant, args.repeat)
+    if args.save:
+        with open(args.save, "w", encoding="utf-8") as f:
+            f.write(json.dumps({"repeat": args.repeat, "cpus": os.cpu_count(), "runs": saved}, indent=1) + "\n")
+    return 0
+
+
+def _print_table(rows, figures, plant, repeat) -> None:
     total, bare, summary, _, c_level = min(rows, key=lambda r: r[0])
     w = {k: getattr(summary.wall, k) for k in PARTS}
-    print(f"object {summary.object}, plant {args.plant}, {summary.iterations} iterations, {summary.physics_steps} physics steps "
-          f"({summary.sim_time_s:.1f} s simulated), best of {args.repeat}")
+    print(f"object {summary.object}, plant {plant}, {summary.iterations} iterations, {summary.physics_steps} physics steps "
+          f"({summary.sim_time_s:.1f} s simulated), best of {repeat}")
     print()
     print("| part | wall [s] | per iteration [ms] |")
     print("|---|---:|---:|")
@@ -163,4 +196,4 @@ def main(argv=None) -> int:
     print(f"controller step: median {figures['controller_us']:.0f} us; shares of the run (medians): logging "
           f"{100 * figures['logging_share']:.1f} %, sensor {100 * figures['sensor_share']:.1f} %, physics "
           f"{100 * figures['physics_share']:.1f} %, controller {100 * figures['controller_share']:.1f} %")
-    return 0
+    print()
