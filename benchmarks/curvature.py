@@ -258,10 +258,17 @@ LABELS = {"pad": "pad (`fit`'s default, offline)", "online": "controller online"
 ROWS = ("pad", "online", "rolling", "geometric", "hyper", "tangent")
 
 
+#: fewer used curvatures than this: the tables give their number instead of their error and cover
+MIN_FITS = 20
+
+
 def _row(label: str, f: dict) -> str:
     cells = []
     for i in (1, 2):
         x = f[f"f{i}"]
+        if x["n"] < MIN_FITS:
+            cells.append(f"({x['n']}) | - | {_pct(x['used'], 0)} | -")
+            continue
         cells.append(f"{_pct(x['median'])} | {_pct(x['p90'])} | {_pct(x['used'], 0)} | {_pct(x['cover'], 0)}")
     return f"| {label} | " + " | ".join(cells) + " |"
 
@@ -278,7 +285,8 @@ def load(path) -> dict:
 
 def markdown_table(doc: dict, profile: str, objects=None) -> str:
     """Per object and estimate: per finger the median and p90 relative error of the used
-    curvatures (%), the share of iterations with a used one, and their 95 % coverage."""
+    curvatures (%), the share of iterations with a used one, and their 95 % coverage (with
+    fewer than :data:`MIN_FITS` used curvatures, their number in brackets instead)."""
     by_object = doc["profiles"][profile]["objects"]
     lines = ["| object / estimate | f1 median | f1 p90 | f1 used | f1 cover | f2 median | f2 p90 | f2 used | f2 cover |",
              "|---|---:|---:|---:|---:|---:|---:|---:|---:|"]
@@ -303,7 +311,9 @@ def seeds_table(docs: dict, profile: str, rows=ROWS) -> str:
         cells = []
         for lab in labels:
             f = docs[lab]["profiles"][profile]["all"][name]
-            pair = lambda key, digits: " / ".join(_pct(f[k][key], digits) for k in ("f1", "f2"))  # noqa: E731
+            def pair(key, digits):
+                return " / ".join(f"({f[k]['n']})" if key != "used" and f[k]["n"] < MIN_FITS else
+                                  _pct(f[k][key], digits) for k in ("f1", "f2"))
             cells.append(f" {pair('median', 1)} % | {pair('used', 0)} % | {pair('cover', 0)} % |")
         label = LABELS[name] + (f" ({docs[labels[0]]['profiles'][profile]['default_method']})" if name == "online" else "")
         lines.append(f"| {label} |" + "".join(cells))

@@ -150,3 +150,211 @@ def exit_statuses() -> None:
     for cls, status in errors.EXIT_STATUS.items():
         doc = (cls.__doc__ or "").strip().split("\n")[0].rstrip(".")
         cog.outl(f"| `{cls.__name__}` | {status} | {doc} |")
+
+
+# ------------------------------------------------------------------ recording format page
+
+
+def topics_table() -> None:
+    """The recording's topics and types, from :data:`tactile_cli.recording.schema.TOPIC_TYPES`,
+    with how many messages of each the ellipse sample holds per iteration."""
+    import cog
+    from mcap.reader import make_reader
+
+    from tactile_cli.recording import schema
+
+    with open(ROOT / "recordings" / "ellipse.mcap", "rb") as f:
+        summary = make_reader(f).get_summary()
+    counts = {c.topic: summary.statistics.channel_message_counts.get(cid, 0) for cid, c in summary.channels.items()}
+    iterations = counts.get(schema.TOPIC_STEP, 0) or 1
+    need = {schema.TOPIC_JOINTS: "every recording (`fit`, `report`, `replay`, `info` need it)",
+            schema.TOPIC_TACTILE: "every recording (`fit`, `report`, `replay`, `info` need it)",
+            schema.TOPIC_STEP: "`simulate`", schema.TOPIC_POSE: "`simulate` (truth)",
+            schema.TOPIC_CONTACTS: "`simulate` (truth)", schema.TOPIC_TIMING: "`simulate` (wall clock)"}
+    cog.outl("| topic | type | written by | messages per iteration (ellipse sample) |")
+    cog.outl("|---|---|---|---:|")
+    for topic, kind in schema.TOPIC_TYPES.items():
+        per = counts.get(topic, 0) / iterations
+        cog.outl(f"| `{topic}` | `{kind}` | {need.get(topic, '')} | {per:g} |")
+
+
+def message_definitions(types=None) -> None:
+    """The ROS 2 message definitions written into every recording
+    (:data:`tactile_cli.recording.schema.MSGDEFS`), one ``text`` block each."""
+    import cog
+
+    from tactile_cli.recording import schema
+
+    for kind, text in schema.MSGDEFS.items():
+        if types is not None and kind not in types:
+            continue
+        cog.outl(f"**`{kind}`**\n")
+        cog.outl("```text")
+        for line in text.rstrip("\n").split("\n"):
+            cog.outl(line.rstrip())
+        cog.outl("```\n")
+
+
+def metadata_keys(recording: str = "recordings/ellipse.mcap", show_values=("tactile.format", "tactile.status")) -> None:
+    """The metadata records of a sample recording and their keys (grouped by prefix for the
+    long ones); the values of ``show_values`` records."""
+    import cog
+    from mcap.reader import make_reader
+
+    with open(ROOT / recording, "rb") as f:
+        records = [(m.name, dict(m.metadata)) for m in make_reader(f).iter_metadata()]
+    cog.outl("| record | keys |")
+    cog.outl("|---|---|")
+    for name, values in records:
+        groups: dict[str, list[str]] = {}
+        for key in values:
+            prefix, dot, rest = key.partition(".")
+            groups.setdefault(prefix if dot else "", []).append(rest if dot else key)
+        cells = []
+        if "" in groups:
+            cells.append(", ".join(f"`{k}`" for k in groups.pop("")))
+        for prefix, keys in groups.items():
+            shown = ", ".join(f"`{k}`" for k in keys[:6]) + (f", ... ({len(keys)} keys)" if len(keys) > 6 else "")
+            cells.append(f"`{prefix}.*`: {shown}")
+        if name in show_values:
+            cells = [", ".join(f"`{k}` = `{v}`" for k, v in values.items())]
+        cog.outl(f"| `{name}` | {'; '.join(cells)} |")
+
+
+# ------------------------------------------------------------------ speed page (saved benchmark runs)
+
+
+def _load_json(name: str) -> dict:
+    import json
+
+    return json.loads((ROOT / "docs" / "data" / name).read_text(encoding="utf-8"))
+
+
+def speed_runs(name: str = "speed-sim.json") -> None:
+    """A run against bare pymunk stepping of its scene (``python -m benchmarks sim --save``)."""
+    import cog
+
+    doc = _load_json(name)
+    cog.outl("| plant, object | iterations | physics steps | whole run [s] | bare pymunk [s] | **ratio** | floor | "
+             "controller step | logging | sensor model |")
+    cog.outl("|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|")
+    for r in doc["runs"]:
+        cog.outl(f"| `{r['plant']}`, {r['object']} | {r['iterations']} | {r['physics_steps']} | {r['total_s']:.2f} | "
+                 f"{r['bare_s']:.2f} | **{r['ratio']:.2f}x** | {r['ratio_floor']:.2f}x | {r['controller_us']:.0f} us | "
+                 f"{100 * r['logging_share']:.1f} % | {100 * r['sensor_share']:.1f} % |")
+
+
+def speed_parts(name: str = "speed-sim.json", plant: str = "sdh2", obj: str = "ellipse") -> None:
+    """The fastest run's wall time per part, of one (plant, object) of a saved ``sim`` run."""
+    import cog
+
+    doc = _load_json(name)
+    r = next(x for x in doc["runs"] if x["plant"] == plant and x["object"] == obj)
+    p, n = r["parts"], r["iterations"]
+    labels = {"physics": "physics (Chipmunk's steps, the motors, the rubber, the pads' contact samples and frames)",
+              "sensor": "sensor model (the rest of it) and the truth", "controller": "controller (Algorithm 1 step)",
+              "logging": "logging (CDR, MCAP)", "grasp": "blind grasp", "other": "other (setup, closing the file)"}
+    cog.outl(f"`{plant}`, {obj}: {n} iterations, {r['physics_steps']} physics steps, {p['sim_time_s']:.1f} s simulated; "
+             f"the fastest of {r['repeat']} runs:\n")
+    cog.outl("| part | wall [s] | per iteration [ms] |")
+    cog.outl("|---|---:|---:|")
+    for key, label in labels.items():
+        cog.outl(f"| {label} | {p[key]:.3f} | {1e3 * p[key] / n:.3f} |")
+    cog.outl(f"| **whole run, recording included** | **{p['total']:.3f}** | {1e3 * p['total'] / n:.3f} |")
+    cog.outl(f"| bare pymunk `Space.step`, same scene, same steps | {p['bare']:.3f} | "
+             f"{1e6 * p['bare'] / r['physics_steps']:.1f} us a step |")
+
+
+def speed_fits(name: str = "speed-fit.json") -> None:
+    """This project's circle fits against circle-fit and scikit-image (``python -m benchmarks fit --save``)."""
+    import math
+
+    import cog
+
+    doc = _load_json(name)
+    rows = {(r["arc_deg"], r["noise_mm"], r["method"]): r for r in doc["rows"]}
+    cases = sorted({(r["arc_deg"], r["noise_mm"]) for r in doc["rows"]})
+    methods = [("hyper (ours)", "hyper"), ("geometric (ours)", "geometric"),
+               ("tangent, true normal, noisy contact (ours)", "tangent"), ("circle-fit hyperLSQ", "circle-fit hyperLSQ"),
+               ("skimage CircleModel", "scikit-image CircleModel")]
+    present = [(key, label) for key, label in methods if any(k[2] == key for k in rows)]
+    cog.outl("| arc, noise | " + " | ".join(label for _, label in present) + " |")
+    cog.outl("|---|" + "---|" * len(present))
+
+    def cell(r):
+        if r["flagged"] >= 0.999:
+            return "all flagged"
+        parts = [f"RMSE {r['rmse_over_geo']:.2f}x geo" if math.isfinite(r["rmse_over_geo"]) else "-"]
+        if r["flagged"] > 0:
+            parts.append(f"{100 * r['flagged']:.0f} % flagged")
+        if r["silent_bad"] > 0:
+            parts.append(f"**{100 * r['silent_bad']:.0f} % silently > 50 % off**")
+        return ", ".join(parts)
+
+    for arc, noise in cases:
+        cells = [cell(rows[(arc, noise, key)]) for key, _ in present]
+        cog.outl(f"| {arc:.0f} deg, {noise:g} mm | " + " | ".join(cells) + " |")
+    cog.outl("")
+    cog.outl("| time per fit, median over all rows | " + " | ".join(label for _, label in present) + " |")
+    cog.outl("|---|" + "---:|" * len(present))
+    times = {key: sorted(r["us_per_fit"] for k, r in rows.items() if k[2] == key) for key, _ in present}
+    med = {key: v[len(v) // 2] for key, v in times.items()}
+    ref = med.get("circle-fit hyperLSQ")
+    cog.outl("| microseconds | " + " | ".join(f"{med[key]:.0f}" for key, _ in present) + " |")
+    if ref:
+        cog.outl("| against circle-fit's hyperLSQ | " + " | ".join(f"{med[key] / ref:.2f}x" for key, _ in present) + " |")
+    versions = ", ".join(f"{k} {v}" for k, v in doc["versions"].items() if v)
+    cog.outl(f"\n{doc['points']} points on arcs of a {doc['radius_mm']:g} mm circle, {doc['trials']} trials per row, "
+             f"seed {doc['seed']}; {versions}.")
+
+
+def speed_offline(name: str = "speed-offline.json") -> None:
+    """``fit`` and ``report`` against the raw mcap library (``python -m benchmarks offline --save``)."""
+    import cog
+
+    doc = _load_json(name)
+    f, rep = doc["fit"], doc.get("report")
+    n = f["iterations"]
+    cog.outl(f"`tactile fit` of `recordings/{f['recording']}` ({n} iterations, method `{f['method']}`), in one "
+             f"process, median of {doc['repeat']}:\n")
+    cog.outl("| step | [ms] | against the raw mcap decoding of every message |")
+    cog.outl("|---|---:|---:|")
+    base = f["raw_mcap_all_s"]
+    for label, key in (("raw `mcap` + `mcap_ros2`: every message decoded (the baseline)", "raw_mcap_all_s"),
+                       ("raw `mcap` + `mcap_ros2`: joint states and tactile frames only", "raw_mcap_measurements_s"),
+                       ("this tool's reader: every topic into records", "decode_all_s"),
+                       ("this tool's reader: joint states and tactile frames into samples", "decode_measurements_s"),
+                       (f"the fit itself (`{f['method']}`, perception and curvatures)", "fit_recording_s"),
+                       (f"the {len(f['others'])} other methods scored against the truth", "other_methods_s"),
+                       ("**the whole `tactile fit`, streamed as JSON**", "fit_json_s")):
+        cog.outl(f"| {label} | {1e3 * f[key]:.0f} | {f[key] / base:.2f}x |")
+    if rep:
+        cog.outl(f"\n`tactile report` of the {len(rep['files'])} sample recordings: {1e3 * rep['report_s']:.0f} ms "
+                 f"against {1e3 * rep['raw_mcap_all_s']:.0f} ms to decode their messages with the raw library "
+                 f"(**{rep['report_s'] / rep['raw_mcap_all_s']:.2f}x**); its memory peak is "
+                 f"{rep['peak_mib']:.1f} MiB for the {len(rep['files'])} files and {rep['peak_x5_mib']:.1f} MiB for "
+                 f"the same files listed five times (it streams).")
+
+
+def speed_long(name: str = "speed-offline.json") -> None:
+    """Long recordings: fit of driver recordings, replay --save and fit --rerun, fresh processes."""
+    import cog
+
+    long = _load_json(name).get("long")
+    if not long:
+        cog.outl("(not measured: the saved run was made with --short)")
+        return
+    cog.outl("| `tactile fit --format json` of a driver recording | length | joint samples | frames | wall [s] | peak RSS [MiB] |")
+    cog.outl("|---|---:|---:|---:|---:|---:|")
+    names = {"bag": "ROS 1 bag", "rosbag2": "rosbag2 folder, MCAP storage"}
+    for d in long["driver"]:
+        cog.outl(f"| {names.get(d['container'], d['container'])} | {d['seconds'] / 60:.0f} min | {d['joint_samples']} | "
+                 f"{d['frames']} | {d['wall_s']:.1f} | {d['peak_mib']:.0f} |")
+    cog.outl("")
+    cog.outl("| command, fresh process | iterations | wall [s] | peak RSS [MiB] | against the raw mcap decoding |")
+    cog.outl("|---|---:|---:|---:|---:|")
+    raw = {d["iterations"]: d for d in long["replay"] if d["command"] == "raw mcap"}
+    for d in long["replay"]:
+        base = raw[d["iterations"]]["wall_s"]
+        label = "raw `mcap` + `mcap_ros2`, every message (the baseline)" if d["command"] == "raw mcap" else f"`tactile {d['command']}`"
+        cog.outl(f"| {label} | {d['iterations']} | {d['wall_s']:.1f} | {d['peak_mib']:.0f} | {d['wall_s'] / base:.1f}x |")
