@@ -67,8 +67,15 @@ def long_recordings(sample: pathlib.Path, seconds: float = 3600.0) -> dict:
                 state = "" if code == 0 else f" (exit {code})"
                 print(f"| {container} | {length / 60:.0f} min | {int(length * 5)} | {int(length * 30)} | "
                       f"{wall:.1f}{state} | {mib:.0f} |")
-                out["driver"].append({"container": container, "seconds": length, "joint_samples": int(length * 5),
-                                      "frames": int(length * 30), "wall_s": wall, "peak_mib": mib, "exit": code})
+                entry = {"container": container, "seconds": length, "joint_samples": int(length * 5),
+                         "frames": int(length * 30), "wall_s": wall, "peak_mib": mib, "exit": code}
+                inner = sorted(pathlib.Path(path).glob("*.mcap")) if pathlib.Path(path).is_dir() else []
+                if inner:  # a rosbag2 folder with MCAP storage: the raw library reads its file
+                    raw_wall, raw_mib, raw_code = run_raw_mcap(inner[0])
+                    entry.update(raw_mcap_s=raw_wall, raw_mcap_mib=raw_mib, raw_mcap_exit=raw_code)
+                    print(f"| {container}: baseline, raw mcap + mcap_ros2 | {length / 60:.0f} min | | | "
+                          f"{raw_wall:.1f} | {raw_mib:.0f} |")
+                out["driver"].append(entry)
         print(f"\none hour fitted in {worst:.1f} s at most (target < {TARGET_HOUR_S:.0f} s): "
               f"{'ok' if worst < TARGET_HOUR_S else 'TOO SLOW'}")
         print(f"\n## replay --save and fit --rerun of a {REPLAY_ITERATIONS}-iteration run, fresh process\n")

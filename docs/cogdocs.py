@@ -344,12 +344,15 @@ def speed_long(name: str = "speed-offline.json") -> None:
     if not long:
         cog.outl("(not measured: the saved run was made with --short)")
         return
-    cog.outl("| `tactile fit --format json` of a driver recording | length | joint samples | frames | wall [s] | peak RSS [MiB] |")
-    cog.outl("|---|---:|---:|---:|---:|---:|")
+    cog.outl("| `tactile fit --format json` of a driver recording | length | joint samples | frames | wall [s] | "
+             "peak RSS [MiB] | raw mcap decoding of its file [s] | against it |")
+    cog.outl("|---|---:|---:|---:|---:|---:|---:|---:|")
     names = {"bag": "ROS 1 bag", "rosbag2": "rosbag2 folder, MCAP storage"}
     for d in long["driver"]:
+        raw = (f"{d['raw_mcap_s']:.1f} | {d['wall_s'] / d['raw_mcap_s']:.1f}x" if "raw_mcap_s" in d else
+               "- (not MCAP) | -")
         cog.outl(f"| {names.get(d['container'], d['container'])} | {d['seconds'] / 60:.0f} min | {d['joint_samples']} | "
-                 f"{d['frames']} | {d['wall_s']:.1f} | {d['peak_mib']:.0f} |")
+                 f"{d['frames']} | {d['wall_s']:.1f} | {d['peak_mib']:.0f} | {raw} |")
     cog.outl("")
     cog.outl("| command, fresh process | iterations | wall [s] | peak RSS [MiB] | against the raw mcap decoding |")
     cog.outl("|---|---:|---:|---:|---:|")
