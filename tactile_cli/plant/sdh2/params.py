@@ -43,7 +43,7 @@ class SDH2Params:
 
     dt_s: float = 0.0005
     period_s: float = 0.072
-    restart_delay_s: float = 0.026
+    restart_delay_s: float = 0.022
     velocity_rad_s: float = 40.0 * _DEG
     accel_rad_s2: float = 100.0 * _DEG
     velocity_profile: str = "ramp"
@@ -57,7 +57,7 @@ class SDH2Params:
     link_mass_kg: tuple[float, float] = (0.167, 0.093)
     link_width_m: float = 0.016
     pad_mass_kg: float = 0.008
-    pad_stiffness_n_per_m: float = 8000.0
+    pad_stiffness_n_per_m: float = 11000.0
     pad_exponent: float = 1.5
     pad_max_stiffness_n_per_m: float = math.inf
     pad_hysteresis: float = 0.1
@@ -74,13 +74,14 @@ class SDH2Params:
         check_whole_steps("period_ms", self.period_s, self.dt_s)
         check_whole_steps("restart_delay_ms", self.restart_delay_s, self.dt_s, at_least_one=False)
         if not self.restart_delay_s < self.period_s:
-            raise ParameterError("plant.restart_delay_ms", "the restart delay must be shorter than the period "
+            raise ParameterError("the restart delay must be shorter than the period "
                                                            f"({self.period_s * 1e3:g} ms), got "
-                                                           f"{self.restart_delay_s * 1e3:.12g} ms")
+                                                           f"{self.restart_delay_s * 1e3:.12g} ms",
+                                 field="plant.restart_delay_ms")
         if not self.pad_mass_kg < self.link_mass_kg[1]:
-            raise ParameterError("plant.pad_mass_g", "the pad is part of the distal link: its mass must be below "
+            raise ParameterError("the pad is part of the distal link: its mass must be below "
                                                      f"the link's ({self.link_mass_kg[1] * 1e3:g} g), got "
-                                                     f"{self.pad_mass_kg * 1e3:.12g} g")
+                                                     f"{self.pad_mass_kg * 1e3:.12g} g", field="plant.pad_mass_g")
 
     @property
     def motion_time_s(self) -> float:
