@@ -266,13 +266,14 @@ def speed_runs(name: str = "speed-sim.json") -> None:
     import cog
 
     doc = _load_json(name)
-    cog.outl("| plant, object | iterations | physics steps | whole run [s] | bare pymunk [s] | **ratio** | floor | "
-             "controller step | logging | sensor model |")
-    cog.outl("|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|")
+    cog.outl("| plant, object | iterations | physics steps | whole run [s] | bare pymunk [s] | **ratio** | "
+             "fastest run's ratio | floor | controller step | logging | sensor model |")
+    cog.outl("|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|")
     for r in doc["runs"]:
+        fastest = r["parts"]["total"] / r["parts"]["bare"]
         cog.outl(f"| `{r['plant']}`, {r['object']} | {r['iterations']} | {r['physics_steps']} | {r['total_s']:.2f} | "
-                 f"{r['bare_s']:.2f} | **{r['ratio']:.2f}x** | {r['ratio_floor']:.2f}x | {r['controller_us']:.0f} us | "
-                 f"{100 * r['logging_share']:.1f} % | {100 * r['sensor_share']:.1f} % |")
+                 f"{r['bare_s']:.2f} | **{r['ratio']:.2f}x** | {fastest:.2f}x | {r['ratio_floor']:.2f}x | "
+                 f"{r['controller_us']:.0f} us | {100 * r['logging_share']:.1f} % | {100 * r['sensor_share']:.1f} % |")
 
 
 def speed_parts(name: str = "speed-sim.json", plant: str = "sdh2", obj: str = "ellipse") -> None:
