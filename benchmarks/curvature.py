@@ -1,11 +1,11 @@
 """Benchmark: the local curvature against the simulation's truth, on the converged sdh2 twin.
 
-``python -m benchmarks curvature [--runs DIR] [--seeds 0-4] [--dt-ms 0.5] [--objects ...]
+``python -m benchmarks curvature [--runs DIR] [--seeds 0-4] [--dt-ms DT] [--objects ...]
 [--profiles sdh2,ideal] [--json] [--save FILE]``
 
 Simulates (or reuses, in ``DIR``) the default protocol on the ``sdh2`` plant at the physics
-step ``--dt-ms`` (its converged default, 0.5 ms) and on the ``ideal`` plant (its default
-step), for each object and seed, and scores every iteration after the first window
+step ``--dt-ms`` (default: the profile's own default step) and on the ``ideal`` plant (its
+default step), for each object and seed, and scores every iteration after the first window
 (``k > m``) whose measurement was usable, per profile, object and finger:
 
 * **median / p90**: median and 90th percentile of ``|k - k_true| / k_true`` over the
@@ -396,11 +396,17 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--seeds", default="0-4", help="seeds, e.g. 0-4 or 0,2")
     parser.add_argument("--objects", default=",".join(OBJECTS))
     parser.add_argument("--profiles", default="sdh2,ideal", help="plant profiles to score every method on")
-    parser.add_argument("--dt-ms", type=float, default=0.5, help="the sdh2 plant's physics step (ms)")
+    parser.add_argument("--dt-ms", type=float, default=None,
+                        help="the sdh2 plant's physics step (ms; default: the profile's default step)")
     parser.add_argument("--no-checks", action="store_true", help="skip the ideal and driver-layout checks")
     parser.add_argument("--json", action="store_true", help="one JSON object instead of the tables")
     parser.add_argument("--save", default=None, help="also write the JSON document to this file")
     args = parser.parse_args(argv)
+    from tactile_cli.plant.profiles import PROFILES
+
+    if args.dt_ms is None:
+        args.dt_ms = PROFILES["sdh2"].defaults()[0].dt_s * 1e3
+    steps = {p: (args.dt_ms if p == "sdh2" else PROFILES[p].defaults()[0].dt_s * 1e3) for p in PROFILES}
     runs = pathlib.Path(args.runs)
     runs.mkdir(parents=True, exist_ok=True)
     seeds, objects = parse_seeds(args.seeds), [o for o in args.objects.split(",") if o]
@@ -421,7 +427,7 @@ def main(argv: list[str] | None = None) -> int:
         source = runs / f"sdh2_dt{args.dt_ms:g}_circle_s{seeds[0]}.mcap"
         simulate(source, "circle", seeds[0], "sdh2", args.dt_ms)
         checks["driver_layout"] = [driver_check(source, runs, lift) for lift in (False, True)]
-    data = {"dt_ms": args.dt_ms, "seeds": seeds, "objects": objects, "profiles": scored, "checks": checks}
+    data = {"dt_ms": args.dt_ms, "profile_dt_ms": {p: steps[p] for p in profiles}, "seeds": seeds, "objects": objects, "profiles": scored, "checks": checks}
     text = json.dumps(data, indent=1, allow_nan=True)
     if args.save:
         with open(args.save, "w", encoding="utf-8") as f:
