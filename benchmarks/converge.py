@@ -37,12 +37,12 @@ from __future__ import annotations
 import argparse
 import json
 import math
-import os
 import sys
 import time
-from concurrent.futures import ProcessPoolExecutor
 
 import numpy as np
+
+from benchmarks import common
 
 from tactile_cli.experiment.scoring import StepSink
 
@@ -58,7 +58,7 @@ FIGURES = (
 TOLERANCE = 0.10
 #: the scored segments of the paired design (the warm-up, segment 0, is not scored)
 SCORED = {1, 2}
-MAX_WORKERS = 2
+MAX_WORKERS = common.MAX_WORKERS
 
 
 class FigureSink(StepSink):
@@ -321,11 +321,7 @@ def tasks_of(profiles, objects, seeds: int, base_dt_ms, levels: int, overrides: 
 
 
 def run_all(tasks, workers: int) -> list[dict]:
-    workers = max(1, min(workers, MAX_WORKERS, os.cpu_count() or 1))
-    if workers == 1:
-        return [run_task(t) for t in tasks]
-    with ProcessPoolExecutor(max_workers=workers) as pool:
-        return list(pool.map(run_task, tasks, chunksize=1))
+    return common.run_all(run_task, tasks, workers)
 
 
 def main(argv=None) -> int:
@@ -360,12 +356,7 @@ def main(argv=None) -> int:
                "comparison": [{"profile": k[0], "object": k[1], "with_curvatures": k[2], "dt_ms": k[3], **v}
                               for k, v in comparison.items()],
                "converged_dt_ms": {p: converged_dt(comparison, p) for p in sorted({k[0] for k in table})}}
-        text = json.dumps(doc, default=str)
-        if args.save:
-            with open(args.save, "w", encoding="utf-8") as f:
-                f.write(text + "\n")
-        if args.json:
-            print(text)
+        if common.emit_json(json.dumps(doc, default=str), args.save, args.json):
             return 0
     if overrides:
         print("options: " + ", ".join(f"{k}={v}" for k, v in overrides.items()))

@@ -45,6 +45,8 @@ import time
 
 import numpy as np
 
+from benchmarks import common
+
 OBJECTS = ("circle", "ellipse", "rounded-rectangle")
 #: where :func:`benchmarks.longrec.driver_recording` starts its clock (its first joint state), ns
 DRIVER_T0_NS = 1_700_000_000 * 1_000_000_000
@@ -428,12 +430,7 @@ def main(argv: list[str] | None = None) -> int:
         simulate(source, "circle", seeds[0], "sdh2", args.dt_ms)
         checks["driver_layout"] = [driver_check(source, runs, lift) for lift in (False, True)]
     data = {"dt_ms": args.dt_ms, "profile_dt_ms": {p: steps[p] for p in profiles}, "seeds": seeds, "objects": objects, "profiles": scored, "checks": checks}
-    text = json.dumps(data, indent=1, allow_nan=True)
-    if args.save:
-        with open(args.save, "w", encoding="utf-8") as f:
-            f.write(text + "\n")
-    if args.json:
-        print(text)
+    if common.emit_json(json.dumps(data, indent=1, allow_nan=True), args.save, args.json):
         return 0
     for profile in profiles:
         step = f"at dt {args.dt_ms:g} ms" if profile == "sdh2" else "at its default step"

@@ -41,18 +41,18 @@ from __future__ import annotations
 import argparse
 import json
 import math
-import os
 import sys
 import time
-from concurrent.futures import ProcessPoolExecutor
 
 import numpy as np
+
+from benchmarks import common
 
 from benchmarks.converge import mean_ci, paired_ratio
 from tactile_cli.experiment.scoring import StepSink
 
 MODES = ("estimated", "oracle", "without")
-MAX_WORKERS = 2
+MAX_WORKERS = common.MAX_WORKERS
 LAGS = 10
 #: the geometric errors of this many earlier iterations enter the loop fit too (the pad's lag)
 G_LAGS = 5
@@ -268,11 +268,7 @@ def summarise(cell: dict, results: list[dict]) -> dict:
 
 
 def run_all(tasks, workers: int) -> list[dict]:
-    workers = max(1, min(workers, MAX_WORKERS, os.cpu_count() or 1))
-    if workers == 1:
-        return [run_task(t) for t in tasks]
-    with ProcessPoolExecutor(max_workers=workers) as pool:
-        return list(pool.map(run_task, tasks, chunksize=1))
+    return common.run_all(run_task, tasks, workers)
 
 
 def measure(profile: str, objects, seeds: int, workers: int, cells=None) -> dict:

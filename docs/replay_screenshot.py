@@ -29,17 +29,20 @@ def main() -> None:
     ap.add_argument("--settle-s", type=float, default=8.0, help="seconds to let the viewer draw before the shot")
     args = ap.parse_args()
 
+    import rerun as rr
     import rerun.blueprint as rrb
     from rerun.experimental import ViewerClient
 
     from tactile_cli.recording import read_recording
-    from tactile_cli.views.replay import APPLICATION_ID
+    from tactile_cli.views.replay import APPLICATION_ID, log_recording
     from tactile_cli.views.replay_layout import blueprint
 
     with tempfile.TemporaryDirectory() as tmp:
         rrd, rbl = Path(tmp) / "replay.rrd", Path(tmp) / "layout.rbl"
         subprocess.run([sys.executable, "-m", "tactile_cli", "replay", args.recording, "--save", str(rrd)], check=True)
-        layout = blueprint(read_recording(args.recording))
+        scratch = rr.RecordingStream(APPLICATION_ID)  # the layout is sized from a logged replay
+        scratch.memory_recording()
+        layout = blueprint(log_recording(scratch, read_recording(args.recording)))
         layout.time_panel = rrb.TimePanel(timeline="iteration", state="collapsed", play_state="paused")
         layout.save(APPLICATION_ID, str(rbl))
         os.environ.setdefault("XDG_RUNTIME_DIR", tmp)

@@ -135,11 +135,7 @@ class RowModel:
             if len(cache) >= 4096:
                 cache.clear()
             f, q = self.discrete(key)
-            _, o, c = self.system
-            hrow = np.zeros(self.size)
-            hrow[o] = 1.0
-            if c is not None:
-                hrow[c] = 1.0
+            hrow = self._reading_row
             p = stationary_covariance(f, hrow, q, self.reading_noise)  # the prior (predicted) covariance
             ph = p @ hrow
             gain = ph / (float(hrow @ ph) + self.reading_noise)
@@ -153,6 +149,17 @@ class RowModel:
     def _stationary(self) -> dict:
         return {}
 
+    @functools.cached_property
+    def _reading_row(self) -> np.ndarray:
+        """The reading as a row over the state: the output and, with creep, the creep state."""
+        _, o, c = self.system
+        row = np.zeros(self.size)
+        row[o] = 1.0
+        if c is not None:
+            row[c] = 1.0
+        row.setflags(write=False)
+        return row
+
     def smoother(self, h: float) -> tuple[np.ndarray, np.ndarray]:
         """(F, C) of the stationary RTS smoother over a frame interval ``h`` (s): the smoothed
         state of a frame is ``x_f + C (x_s' - F x_f)`` from its filtered state and the next
@@ -165,11 +172,7 @@ class RowModel:
             if len(cache) >= 4096:
                 cache.clear()
             f, q = self.discrete(key)
-            _, o, c = self.system
-            hrow = np.zeros(self.size)
-            hrow[o] = 1.0
-            if c is not None:
-                hrow[c] = 1.0
+            hrow = self._reading_row
             prior = stationary_covariance(f, hrow, q, self.reading_noise)
             ph = prior @ hrow
             posterior = prior - np.outer(ph, ph) / (float(hrow @ ph) + self.reading_noise)

@@ -184,7 +184,8 @@ def test_the_blind_grasp_comes_from_the_profile():
 def test_the_profile_checks_what_relates_its_plant_and_sensor():
     with pytest.raises(ParameterError) as info:
         RunConfig(make_object("circle"), sensor=DSAModel(frame_period_s=0.0001))
-    assert info.value.field == "sensor.frame_period_ms" and "at least one physics step (0.5 ms)" in str(info.value)
+    step_ms = PROFILES["sdh2"].plant_class().dt_s * 1e3
+    assert info.value.field == "sensor.frame_period_ms" and f"at least one physics step ({step_ms:g} ms)" in str(info.value)
 
 
 def test_no_module_of_the_plant_is_longer_than_450_lines():

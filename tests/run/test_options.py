@@ -6,6 +6,7 @@ import pytest
 
 from tactile_cli.errors import ConfigError, ObjectError, ParameterError
 from tactile_cli.run.options import SPECS, load_toml, merge, normalise, run_config
+from tactile_cli.plant.profiles import PROFILES
 
 
 def toml(tmp_path, text, name="run.toml"):
@@ -92,10 +93,14 @@ def test_normalise_is_strict_and_typed():
     assert {"object", "seed", "force_n", "plant.dt_ms", "sensor.noise_counts"} <= set(SPECS)
 
 
+#: the default profile's physics step (ms), as its messages name it
+SDH2_STEP_MS = PROFILES["sdh2"].plant_class().dt_s * 1e3
+
+
 @pytest.mark.parametrize("text, cli, expected", [
     ("[plant]\ndt_ms = inf\n", [], "{path}: [plant] dt_ms: dt_ms must be 0.01 ... 100 ms, got inf ms"),
     ("[sensor]\nframe_period_ms = 1e-6\n", [], "{path}: [sensor] frame_period_ms: the tactile frame period must be "
-                                               "at least one physics step (0.5 ms)"),
+                                               f"at least one physics step ({SDH2_STEP_MS:g} ms)"),
     ("[plant]\nsolver_iterations = 2147483648\n", [], "{path}: [plant] solver_iterations: solver_iterations must be "
                                                       "an integer 1 ... 1000, got 2147483648"),
     ("[plant]\nperiod_ms = 1e6\n", [], "{path}: [plant] period_ms: period_ms must be in (0, 10000] ms, "
