@@ -90,12 +90,12 @@ def test_a_stop_signal_finishes_the_recording_and_exits_128_plus_n(tmp_path, sig
     out = tmp_path / "long.mcap"
     # a slow turn: thousands of iterations, so the run is still going when interrupted
     cmd = [sys.executable, "-m", "tactile_cli", "simulate", "--object", "circle", "--dgamma-deg", "0.01", "--patience", "100000",
-           "--protocol", "+5c,-5c,+5,0", "--max-iterations", "2000", "-o", str(out)]
+           "--protocol", "+5c,-5c,+5,0", "--max-iterations", "2000", "--plant", "ideal", "-o", str(out)]
     proc = subprocess.Popen(cmd, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
     deadline = time.time() + 60
     while time.time() < deadline and not list(tmp_path.glob(".long.mcap.*.part")):
         time.sleep(0.05)
-    time.sleep(1.0)
+    time.sleep(2.0)  # the blind grasp, then iterations (the ideal plant: the cheaper steps)
     proc.send_signal(sig)
     _, err = proc.communicate(timeout=60)
     assert proc.returncode == 128 + sig, err
@@ -111,12 +111,12 @@ def test_an_interrupted_run_does_not_replace_the_recording_it_was_forced_over(tm
     out = tmp_path / "long.mcap"
     out.write_bytes(b"a complete recording")
     cmd = [sys.executable, "-m", "tactile_cli", "simulate", "--object", "circle", "--dgamma-deg", "0.01", "--patience",
-           "100000", "--protocol", "+5c,-5c,+5,0", "--max-iterations", "2000", "--force", "-o", str(out)]
+           "100000", "--protocol", "+5c,-5c,+5,0", "--max-iterations", "2000", "--plant", "ideal", "--force", "-o", str(out)]
     proc = subprocess.Popen(cmd, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
     deadline = time.time() + 60
     while time.time() < deadline and not list(tmp_path.glob(".long.mcap.*.part")):
         time.sleep(0.05)
-    time.sleep(1.0)
+    time.sleep(2.0)
     proc.send_signal(signal.SIGINT)
     _, err = proc.communicate(timeout=60)
     assert proc.returncode == 128 + signal.SIGINT, err
