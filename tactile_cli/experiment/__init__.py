@@ -8,7 +8,7 @@
 * :mod:`~tactile_cli.experiment.table1`: Table I as printed;
 * :mod:`~tactile_cli.experiment.calibrate`: the fit of the ``sdh2`` profile's unknowns to
   Table I's without-curvatures statistics (``python -m tactile_cli.experiment.calibrate``);
-* :mod:`~tactile_cli.experiment.acceptance`: issue 11's acceptance figures.
+* :mod:`~tactile_cli.experiment.acceptance`: Table I's protocol on the twin, the acceptance figures.
 
 Nothing here is imported by the package's other modules.
 """

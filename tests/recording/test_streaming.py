@@ -1,4 +1,4 @@
-"""fit, report and info hold a bounded amount whatever the recording's length (issue 13: 22).
+"""fit, report and info hold a bounded amount whatever the recording's length.
 
 tracemalloc peaks of the library calls on a recording and on one several times as long
 (the ROS 1 bag reader's index is the one part that grows, about 170 bytes per message, so

@@ -86,7 +86,7 @@ def test_unwritable_output_folder(tmp_path):
 
 @pytest.mark.parametrize("sig", [signal.SIGINT, signal.SIGTERM, signal.SIGHUP])
 def test_a_stop_signal_finishes_the_recording_and_exits_128_plus_n(tmp_path, sig):
-    """Ctrl-C, and what timeout, batch schedulers and docker stop send (issue 13, item 6)."""
+    """Ctrl-C, and what timeout, batch schedulers and docker stop send."""
     out = tmp_path / "long.mcap"
     # a slow turn: thousands of iterations, so the run is still going when interrupted
     cmd = [sys.executable, "-m", "tactile_cli", "simulate", "--object", "circle", "--dgamma-deg", "0.01", "--patience", "100000",

@@ -1,4 +1,4 @@
-"""Nothing lost, no traceback, no silent wrong answer: regressions of what broke (issue 13, part A)."""
+"""Nothing lost, no traceback, no silent wrong answer: regressions of what broke."""
 
 import contextlib
 import os

@@ -1,4 +1,4 @@
-"""Records the plant's readings as they were at commit f3dce4a (before the plant profiles of issue 11):
+"""Records the plant's readings as they were at commit f3dce4a (before the plant profiles):
 the `ideal` profile must reproduce them at the first plant's 2 ms physics step (tests/golden/test_samples.py
 sets it explicitly). Usage, at that commit: python make_ideal_reference.py OUT.npz"""
 import numpy as np, sys
