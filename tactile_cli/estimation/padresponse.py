@@ -128,22 +128,18 @@ class RowModel:
         """(A, K) of the stationary filter at frame interval ``h`` (s): the state after a frame is
         ``A x + K z`` (``A = (I - K H) F``, K the gain of the Riccati equation's stationary
         solution at this interval, :func:`stationary_covariance`), cached per 0.1 ms of ``h``."""
-        key = round(max(h, 0.0), 4)
-        cache = self._stationary
-        out = cache.get(key)
-        if out is None:
-            if len(cache) >= 4096:
-                cache.clear()
-            f, q = self.discrete(key)
-            hrow = self._reading_row
-            p = stationary_covariance(f, hrow, q, self.reading_noise)  # the prior (predicted) covariance
-            ph = p @ hrow
-            gain = ph / (float(hrow @ ph) + self.reading_noise)
-            a = f - np.outer(gain, hrow @ f)
-            a.setflags(write=False)
-            gain.setflags(write=False)
-            out = cache[key] = (a, gain)
-        return out
+        return _cached(self._stationary, h, self._make_stationary)
+
+    def _make_stationary(self, h: float) -> tuple[np.ndarray, np.ndarray]:
+        f, q = self.discrete(h)
+        hrow = self._reading_row
+        p = stationary_covariance(f, hrow, q, self.reading_noise)  # the prior (predicted) covariance
+        ph = p @ hrow
+        gain = ph / (float(hrow @ ph) + self.reading_noise)
+        a = f - np.outer(gain, hrow @ f)
+        a.setflags(write=False)
+        gain.setflags(write=False)
+        return a, gain
 
     @functools.cached_property
     def _stationary(self) -> dict:
@@ -165,27 +161,35 @@ class RowModel:
         state of a frame is ``x_f + C (x_s' - F x_f)`` from its filtered state and the next
         frame's smoothed one, ``C = P_f F^T P_p^-1`` with the stationary covariances after and
         before a frame at this interval; cached per 0.1 ms of ``h``."""
-        key = round(max(h, 0.0), 4)
-        cache = self._smoothers
-        out = cache.get(key)
-        if out is None:
-            if len(cache) >= 4096:
-                cache.clear()
-            f, q = self.discrete(key)
-            hrow = self._reading_row
-            prior = stationary_covariance(f, hrow, q, self.reading_noise)
-            ph = prior @ hrow
-            posterior = prior - np.outer(ph, ph) / (float(hrow @ ph) + self.reading_noise)
-            predicted = f @ posterior @ f.T + q  # the next frame's prior
-            gain = np.linalg.solve(predicted.T, (posterior @ f.T).T).T
-            f.setflags(write=False)
-            gain.setflags(write=False)
-            out = cache[key] = (f, gain)
-        return out
+        return _cached(self._smoothers, h, self._make_smoother)
+
+    def _make_smoother(self, h: float) -> tuple[np.ndarray, np.ndarray]:
+        f, q = self.discrete(h)
+        hrow = self._reading_row
+        prior = stationary_covariance(f, hrow, q, self.reading_noise)
+        ph = prior @ hrow
+        posterior = prior - np.outer(ph, ph) / (float(hrow @ ph) + self.reading_noise)
+        predicted = f @ posterior @ f.T + q  # the next frame's prior
+        gain = np.linalg.solve(predicted.T, (posterior @ f.T).T).T
+        f.setflags(write=False)
+        gain.setflags(write=False)
+        return f, gain
 
     @functools.cached_property
     def _smoothers(self) -> dict:
         return {}
+
+
+def _cached(cache: dict, h: float, make):
+    """``make(h)`` for a frame interval ``h`` (s), rounded to 0.1 ms and kept in ``cache`` (at
+    most 4096 intervals: a recording's frame intervals take a handful)."""
+    key = round(max(h, 0.0), 4)
+    out = cache.get(key)
+    if out is None:
+        if len(cache) >= 4096:
+            cache.clear()
+        out = cache[key] = make(key)
+    return out
 
 
 def expm(a: np.ndarray) -> np.ndarray:
